@@ -1,0 +1,125 @@
+//! The hybrid switch (eq 2.9, SPEC §4).
+//!
+//! Time is cut into switching periods of `P = δ/T` samples. At a period's first sample the duty
+//! policy picks `n`, quantised to `n_a = floor(nP + 0.5)` admittance samples and held. The first
+//! `P − n_a` samples are impedance, the last `n_a` admittance. At every impedance → admittance
+//! switch the admittance state is set by the transfer (eq 2.12–2.14) from the impedance command
+//! computed at that sample and its backward difference, so the command is continuous; at
+//! admittance → impedance the admittance state is dropped (eq 2.16). An admittance sample with no
+//! previous sample (the run's first) starts the model at the plant state.
+
+use super::{ControlError, Controller, Phase, SwitchedLaws};
+use crate::lin::Lin;
+use crate::plant::{Interface, IoCommand, IoInput};
+use crate::policy::{DutyPolicy, quantize};
+
+/// The hybrid impedance/admittance controller with duty policy `D`.
+#[derive(Debug, Clone)]
+pub struct Hybrid<L: SwitchedLaws<I>, I: Interface, D> {
+    laws: L,
+    policy: D,
+    period: u32,
+    /// Sample index within the current period.
+    slot: u32,
+    /// Admittance samples in the current period.
+    adm_samples: u32,
+    /// Phase of the previous sample (`None` before the first).
+    last: Option<Phase>,
+    /// The admittance state, valid while `last == Some(Admittance)`.
+    adm: Option<L::Admittance>,
+    /// The impedance command computed at the previous sample.
+    last_effort: I::Effort,
+}
+
+impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
+    /// A hybrid of `laws` switching every `period_samples` samples, with duty policy `policy`.
+    ///
+    /// # Panics
+    /// If `period_samples` is 0 (the scenario layer validates `δ` first).
+    pub fn new(laws: L, policy: D, period_samples: u32) -> Self {
+        assert!(
+            period_samples > 0,
+            "switching period must hold at least one sample"
+        );
+        Self {
+            laws,
+            policy,
+            period: period_samples,
+            slot: 0,
+            adm_samples: 0,
+            last: None,
+            adm: None,
+            last_effort: I::Effort::zero(),
+        }
+    }
+
+    /// The duty policy.
+    pub fn policy(&self) -> &D {
+        &self.policy
+    }
+
+    /// The laws.
+    pub fn laws(&self) -> &L {
+        &self.laws
+    }
+
+    /// The admittance state, while in the admittance phase.
+    pub fn admittance_state(&self) -> Option<&L::Admittance> {
+        self.adm.as_ref()
+    }
+}
+
+impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L, I, D> {
+    #[inline]
+    fn update(&mut self, input: &IoInput<I>) -> Result<IoCommand<I>, ControlError> {
+        if self.slot == 0 {
+            let n = self
+                .policy
+                .duty(input.t, self.laws.features(input).as_ref());
+            self.adm_samples = quantize(n, self.period);
+        }
+        let admittance = self.slot >= self.period - self.adm_samples;
+        self.slot += 1;
+        if self.slot == self.period {
+            self.slot = 0;
+        }
+        if !admittance {
+            let f = self.laws.impedance(input);
+            self.last_effort = f;
+            self.last = Some(Phase::Impedance);
+            self.adm = None;
+            return Ok(IoCommand::<I>::Effort(f));
+        }
+        let mut s = match (self.last, self.adm) {
+            (Some(Phase::Admittance), Some(s)) => s,
+            (Some(Phase::Impedance), _) => {
+                let f = self.laws.impedance(input);
+                let rate = (f - self.last_effort) * (1.0 / self.laws.sample_period());
+                self.laws.transfer(input, f, rate)
+            }
+            _ => self.laws.admittance_from_plant(input),
+        };
+        let sp = self.laws.setpoint(&s, input)?;
+        self.laws.advance(&mut s, input);
+        self.adm = Some(s);
+        self.last = Some(Phase::Admittance);
+        Ok(IoCommand::<I>::Setpoint(sp))
+    }
+
+    fn phase(&self) -> Phase {
+        self.last.unwrap_or(Phase::Impedance)
+    }
+
+    fn duty(&self) -> f64 {
+        f64::from(self.adm_samples) / f64::from(self.period)
+    }
+
+    fn reset(&mut self) {
+        self.slot = 0;
+        self.adm_samples = 0;
+        self.last = None;
+        self.adm = None;
+        self.last_effort = I::Effort::zero();
+        self.policy.reset();
+    }
+}

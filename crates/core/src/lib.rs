@@ -1,0 +1,41 @@
+//! # impadm — the pure core
+//!
+//! Simulation, control and cost of the adaptive hybrid impedance/admittance controller
+//! (Ott, Mukherjee & Nakamura; the source thesis's chapters 2–5), following `SPEC.md`.
+//!
+//! The crate has no files, no printing and no global state. Its pieces:
+//!
+//! * [`plant`] — the [`Plant`](plant::Plant) trait: a robot, its drive and its environment, as a
+//!   pure right-hand side `ẋ = f(t, x, u)`; [`mass`] is the 1-DOF plant of thesis ch. 2.
+//! * [`control`] — clocked controllers (`update(&mut self, input) -> command`) at period `T`: pure
+//!   impedance, pure admittance and the [`Hybrid`](control::Hybrid) switch with its state
+//!   transfer. The same objects run in a 1 kHz deployment loop.
+//! * [`policy`] — the duty-cycle policies and the quantiser.
+//! * [`sensor`], [`profile`], [`reference`], [`cost`], [`integrate`] — the parts the simulator uses.
+//! * [`sim`] — the one loop that owns time: the two-rate digital loop of SPEC §1.
+//!
+//! ```
+//! use impadm::mass::{MassSetup, ControllerKind};
+//! let setup = MassSetup::nominal(1300.0);        // thesis §2.7 parameters, k_e = 1300 N/m
+//! let run = setup.run(ControllerKind::Hybrid { duty: 0.6 }).unwrap();
+//! assert!(run.stable);
+//! assert!(run.cost.unwrap() < 1e-4);
+//! ```
+
+pub mod control;
+pub mod cost;
+pub mod error;
+pub mod integrate;
+pub mod lin;
+pub mod mass;
+pub mod plant;
+pub mod policy;
+pub mod profile;
+pub mod reference;
+pub mod sensor;
+pub mod sim;
+pub mod target;
+pub mod timing;
+
+pub use error::{Fault, ParamError};
+pub use timing::Timing;

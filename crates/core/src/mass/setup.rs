@@ -1,0 +1,160 @@
+//! Every parameter of a 1-DOF run in one value.
+
+use super::{MassIo, MassLaws, MassParams, MassPlant, ServoGains};
+use crate::control::{AdmittanceControl, Controller, ControllerKind, Hybrid, ImpedanceControl};
+use crate::error::{ParamError, positive};
+use crate::policy::{DutyPolicy, FixedDuty};
+use crate::profile::{CommandProfile, Stiffness};
+use crate::sim::{Observer, Outcome, SimConfig, Task, simulate};
+use crate::target::TargetImpedance;
+
+/// A complete 1-DOF experiment: plant, model, controller gains, environment, command, clocks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MassSetup {
+    /// The true mass and friction.
+    pub plant: MassParams,
+    /// `m̂`, the controllers' model mass (kg).
+    pub model_mass: f64,
+    /// The desired impedance.
+    pub target: TargetImpedance,
+    /// The drive's servo gains.
+    pub servo: ServoGains,
+    /// The environment `k_e(t)`.
+    pub stiffness: Stiffness,
+    /// The commanded virtual position.
+    pub command: CommandProfile,
+    /// Clocks, sensor, seed, duration.
+    pub sim: SimConfig,
+}
+
+impl MassSetup {
+    /// The thesis's nominal 1-DOF experiment (§2.7, SPEC §3) at constant stiffness `ke`, a step
+    /// of 0.5 m at `t = 0`, 1 s, seed 0.
+    pub fn nominal(ke: f64) -> Self {
+        Self {
+            plant: MassParams::NOMINAL,
+            model_mass: 0.8,
+            target: TargetImpedance::nominal_mass(),
+            servo: ServoGains::nominal(),
+            stiffness: Stiffness::Constant(ke),
+            command: CommandProfile::step(0.5),
+            sim: SimConfig::nominal(),
+        }
+    }
+
+    /// The ideal case (SPEC §5, thesis fig 4.6): `m̂ = m`, no friction, no delay, no noise.
+    pub fn ideal(ke: f64) -> Self {
+        let mut s = Self::nominal(ke);
+        s.model_mass = s.plant.mass;
+        s.plant.viscous = 0.0;
+        s.plant.coulomb = 0.0;
+        s.sim.sensor = crate::sensor::SensorParams::IDEAL;
+        s
+    }
+
+    /// Checks every parameter; field names are those of the scenario file.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.plant.validate().map_err(|e| e.within("mass"))?;
+        positive("model.mass", self.model_mass)?;
+        self.target.validate().map_err(|e| e.within("target"))?;
+        self.servo.validate().map_err(|e| e.within("servo"))?;
+        self.stiffness
+            .validate()
+            .map_err(|e| e.within("environment"))?;
+        self.command.validate().map_err(|e| e.within("command"))?;
+        self.sim.validate().map_err(|e| match e.field.as_str() {
+            "divergence_bound" => e,
+            _ => e.within("sensor"),
+        })?;
+        Ok(())
+    }
+
+    /// The plant (true parameters).
+    pub fn plant(&self) -> MassPlant {
+        MassPlant {
+            params: self.plant,
+            servo: self.servo,
+            stiffness: self.stiffness.clone(),
+        }
+    }
+
+    /// The control laws (model parameters).
+    pub fn laws(&self) -> MassLaws {
+        MassLaws::new(
+            self.model_mass,
+            self.target,
+            self.servo,
+            self.sim.timing.sample_period,
+        )
+    }
+
+    /// The task: the command and the desired impedance that defines the reference.
+    pub fn task(&self) -> Task {
+        Task {
+            command: self.command.clone(),
+            target: self.target,
+        }
+    }
+
+    /// Runs a fixed-duty controller after validating the setup.
+    pub fn run(&self, kind: ControllerKind) -> Result<Outcome, ParamError> {
+        self.run_observed(kind, &mut ())
+    }
+
+    /// Runs a fixed-duty controller with an observer, after validating the setup.
+    pub fn run_observed<O: Observer<MassPlant>>(
+        &self,
+        kind: ControllerKind,
+        observer: &mut O,
+    ) -> Result<Outcome, ParamError> {
+        self.validate()?;
+        if let ControllerKind::Hybrid { duty } = kind {
+            if !(0.0..=1.0).contains(&duty) {
+                return Err(ParamError::new(
+                    "controller.duty",
+                    duty,
+                    "must lie in [0, 1]",
+                ));
+            }
+        }
+        let plant = self.plant();
+        let task = self.task();
+        let laws = self.laws();
+        Ok(match kind {
+            ControllerKind::Impedance => simulate(
+                &plant,
+                &mut ImpedanceControl::new(laws),
+                &task,
+                &self.sim,
+                observer,
+            ),
+            ControllerKind::Admittance => simulate(
+                &plant,
+                &mut AdmittanceControl::new(laws),
+                &task,
+                &self.sim,
+                observer,
+            ),
+            ControllerKind::Hybrid { duty } => self.run_hybrid(FixedDuty(duty), observer),
+        })
+    }
+
+    /// Runs the hybrid with duty policy `policy` (no validation: for inner loops).
+    pub fn run_hybrid<D: DutyPolicy, O: Observer<MassPlant>>(
+        &self,
+        policy: D,
+        observer: &mut O,
+    ) -> Outcome {
+        let mut c = Hybrid::new(self.laws(), policy, self.sim.timing.period_samples);
+        self.run_with(&mut c, observer)
+    }
+
+    /// Runs any 1-DOF controller (no validation: for inner loops).
+    pub fn run_with<C: Controller<MassIo>, O: Observer<MassPlant>>(
+        &self,
+        controller: &mut C,
+        observer: &mut O,
+    ) -> Outcome {
+        simulate(&self.plant(), controller, &self.task(), &self.sim, observer)
+    }
+}

@@ -1,0 +1,51 @@
+//! Duty-cycle policies (SPEC §7) and the quantiser (SPEC §4).
+//!
+//! A policy is asked once per switching period, at the period's first sample, with that sample's
+//! time and feature vector (1-DOF: `x, ẋ, F̃`); the hybrid quantises and holds its answer.
+
+/// Chooses the duty cycle `n ∈ [0, 1]` for the coming switching period.
+pub trait DutyPolicy {
+    /// The duty cycle for the period starting at `t` with measured `features`.
+    fn duty(&mut self, t: f64, features: &[f64]) -> f64;
+    /// Forgets any internal state (before a new run).
+    fn reset(&mut self) {}
+}
+
+/// A fixed duty cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FixedDuty(pub f64);
+
+impl DutyPolicy for FixedDuty {
+    #[inline]
+    fn duty(&mut self, _t: f64, _features: &[f64]) -> f64 {
+        self.0
+    }
+}
+
+/// Admittance samples per period for duty `n`: `floor(n P + 0.5)`, clamped to `[0, P]`.
+/// A non-finite `n` gives 0 (impedance, the controller that stays stable in stiff contact).
+#[inline]
+pub fn quantize(n: f64, period_samples: u32) -> u32 {
+    if !n.is_finite() {
+        return 0;
+    }
+    let p = f64::from(period_samples);
+    (n * p + 0.5).floor().clamp(0.0, p) as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiser_rounds_to_multiples_of_one_over_p() {
+        assert_eq!(quantize(0.0, 20), 0);
+        assert_eq!(quantize(0.024, 20), 0);
+        assert_eq!(quantize(0.025, 20), 1);
+        assert_eq!(quantize(0.61, 20), 12);
+        assert_eq!(quantize(0.975, 20), 20);
+        assert_eq!(quantize(1.7, 20), 20);
+        assert_eq!(quantize(-0.3, 20), 0);
+        assert_eq!(quantize(f64::NAN, 20), 0);
+    }
+}

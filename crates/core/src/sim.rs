@@ -1,0 +1,276 @@
+//! The simulator: the one loop that owns time (SPEC §1–2, §5).
+//!
+//! At each outer sample `t_k = kT` the loop reads the exact kinematics and the delayed, noisy
+//! force, asks the controller for its command, and holds that command while it integrates the
+//! plant (and the drive's inner servo) with `substeps` RK4 steps of `h = T/substeps`, recording
+//! the true contact force for the sensor after every plant step. The reference trajectory is
+//! integrated alongside at the same step; the cost accumulates `½ (x − x_r)²` over the samples
+//! `t_0 … t_N` by the trapezoid rule. A state that turns non-finite or leaves the divergence bound
+//! ends the run as unstable; a controller error ends it as failed. Neither produces a NaN cost.
+
+use crate::control::{Controller, Phase};
+use crate::cost::Cost;
+use crate::error::{Fault, ParamError, positive};
+use crate::integrate::rk4;
+use crate::lin::Lin;
+use crate::plant::{Input, Interface, IoCommand, Plant};
+use crate::profile::CommandProfile;
+use crate::reference::Reference;
+use crate::sensor::{ForceSensor, SensorParams};
+use crate::target::TargetImpedance;
+use crate::timing::Timing;
+
+/// How a run is simulated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// The clocks.
+    pub timing: Timing,
+    /// Number of outer samples `N` (the run covers `[0, N T]`).
+    pub samples: usize,
+    /// The force sensor.
+    pub sensor: SensorParams,
+    /// Seed of the noise generator.
+    pub seed: u64,
+    /// Stream of the noise generator (one per run, so runs are independent of thread order).
+    pub stream: u64,
+    /// A run whose normal displacement exceeds this bound (m) is unstable.
+    pub divergence_bound: f64,
+}
+
+impl SimConfig {
+    /// The thesis's 1 s run with nominal clocks and sensor.
+    pub fn nominal() -> Self {
+        Self {
+            timing: Timing::NOMINAL,
+            samples: 1000,
+            sensor: SensorParams::NOMINAL,
+            seed: 0,
+            stream: 0,
+            divergence_bound: 10.0,
+        }
+    }
+
+    /// Checks the sensor and the bound, and that the delay does not exceed the run.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.sensor.validate()?;
+        positive("divergence_bound", self.divergence_bound)?;
+        let duration = self.samples as f64 * self.timing.sample_period;
+        if self.sensor.delay > duration {
+            return Err(ParamError::new(
+                "delay",
+                self.sensor.delay,
+                format!("must not exceed the run's duration {duration} s"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What a run is asked to do: follow `command` with the desired impedance `target` (whose normal
+/// components define the reference).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    /// The commanded virtual position along the controlled direction.
+    pub command: CommandProfile,
+    /// The desired impedance along the controlled direction.
+    pub target: TargetImpedance,
+}
+
+/// The result of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    /// `J` (m² s), or `None` if the run did not finish.
+    pub cost: Option<f64>,
+    /// Why the run stopped early, if it did.
+    pub fault: Option<Fault>,
+    /// Outer samples simulated (including `t_0`).
+    pub samples: usize,
+    /// Largest `|x − x_r|` over the samples simulated (m).
+    pub max_abs_error: f64,
+    /// `x − x_r` at the last sample simulated (m).
+    pub final_error: f64,
+}
+
+impl Outcome {
+    /// Whether the run finished without diverging or failing.
+    pub fn stable(&self) -> bool {
+        self.fault.is_none()
+    }
+
+    /// The cost, or `penalty` if the run did not finish (for optimisers: finite, never NaN).
+    pub fn cost_or(&self, penalty: f64) -> f64 {
+        self.cost.unwrap_or(penalty)
+    }
+}
+
+/// Everything known at one outer sample, as an observer sees it.
+pub struct Sample<'a, P: Plant> {
+    /// Sample index `k`.
+    pub k: usize,
+    /// `t_k` (s).
+    pub t: f64,
+    /// The true plant state.
+    pub state: &'a P::State,
+    /// The command issued at this sample (`None` at the final sample).
+    pub command: Option<&'a IoCommand<P::Io>>,
+    /// The drive's effort at `t_k` under that command (zero at the final sample).
+    pub effort: <P::Io as Interface>::Effort,
+    /// The true contact force at `t_k`.
+    pub force: <P::Io as Interface>::Force,
+    /// The measured force at `t_k`.
+    pub measured: <P::Io as Interface>::Force,
+    /// The commanded normal position `x_0(t_k)`.
+    pub command_position: f64,
+    /// The normal displacement `x(t_k)`.
+    pub position: f64,
+    /// The reference `x_r(t_k)`.
+    pub reference: f64,
+    /// The controller's phase at this sample.
+    pub phase: Phase,
+    /// The controller's (quantised) duty cycle at this sample.
+    pub duty: f64,
+}
+
+/// Receives every outer sample of a run (traces, plots, checks).
+pub trait Observer<P: Plant> {
+    /// `false` lets the loop skip building samples (the no-op observer `()`).
+    const ENABLED: bool = true;
+    /// Called once per outer sample, after the controller's update.
+    fn sample(&mut self, s: &Sample<'_, P>);
+}
+
+impl<P: Plant> Observer<P> for () {
+    const ENABLED: bool = false;
+    #[inline(always)]
+    fn sample(&mut self, _s: &Sample<'_, P>) {}
+}
+
+/// An observer from a closure.
+pub struct FnObserver<F>(pub F);
+
+impl<P: Plant, F: FnMut(&Sample<'_, P>)> Observer<P> for FnObserver<F> {
+    fn sample(&mut self, s: &Sample<'_, P>) {
+        (self.0)(s);
+    }
+}
+
+/// Simulates `controller` on `plant` for `task` (see the module docs). The controller is reset
+/// first. Allocates only the sensor's delay line.
+pub fn simulate<P, C, O>(
+    plant: &P,
+    controller: &mut C,
+    task: &Task,
+    cfg: &SimConfig,
+    observer: &mut O,
+) -> Outcome
+where
+    P: Plant,
+    C: Controller<P::Io>,
+    O: Observer<P>,
+{
+    let timing = cfg.timing;
+    let dt = timing.sample_period;
+    let h = timing.plant_step();
+    let substeps = timing.substeps;
+    let mut x = plant.initial_state();
+    let mut sensor = ForceSensor::new(
+        cfg.sensor,
+        h,
+        cfg.seed,
+        cfg.stream,
+        plant.contact_force(0.0, &x),
+    );
+    let mut reference = Reference::new(task.target);
+    let stiffness = plant.stiffness();
+    let mut cost = Cost::new();
+    let mut max_abs_error: f64 = 0.0;
+    let mut final_error = 0.0;
+    let mut fault = None;
+    let mut samples = 0;
+    controller.reset();
+
+    for k in 0..=cfg.samples {
+        let t = k as f64 * dt;
+        let pos = plant.normal_position(&x);
+        if !x.all_finite() || !pos.is_finite() || pos.abs() > cfg.divergence_bound {
+            fault = Some(Fault::Diverged {
+                time: t,
+                position: pos,
+            });
+            break;
+        }
+        samples += 1;
+        let err = pos - reference.position();
+        cost.add(err);
+        max_abs_error = max_abs_error.max(err.abs());
+        final_error = err;
+        let measured = sensor.read();
+        let r = task.command.eval(t);
+        if k == cfg.samples {
+            if O::ENABLED {
+                observer.sample(&Sample {
+                    k,
+                    t,
+                    state: &x,
+                    command: None,
+                    effort: Lin::zero(),
+                    force: plant.contact_force(t, &x),
+                    measured,
+                    command_position: r.pos,
+                    position: pos,
+                    reference: reference.position(),
+                    phase: controller.phase(),
+                    duty: controller.duty(),
+                });
+            }
+            break;
+        }
+        let input = Input {
+            t,
+            kin: plant.kinematics(&x),
+            force: measured,
+            reference: plant.reference(r),
+        };
+        let u = match controller.update(&input) {
+            Ok(u) => u,
+            Err(e) => {
+                fault = Some(Fault::Control {
+                    time: t,
+                    reason: e.reason,
+                    position: e.position,
+                });
+                break;
+            }
+        };
+        if O::ENABLED {
+            observer.sample(&Sample {
+                k,
+                t,
+                state: &x,
+                command: Some(&u),
+                effort: plant.effort(t, &x, &u, t),
+                force: plant.contact_force(t, &x),
+                measured,
+                command_position: r.pos,
+                position: pos,
+                reference: reference.position(),
+                phase: controller.phase(),
+                duty: controller.duty(),
+            });
+        }
+        for s in 0..substeps {
+            let ts = t + f64::from(s) * h;
+            x = rk4(|tt, xx| plant.deriv(tt, xx, &u, t), ts, &x, h);
+            sensor.push(plant.contact_force(ts + h, &x));
+            reference.step(ts, h, stiffness, &task.command);
+        }
+    }
+    let finished = fault.is_none();
+    Outcome {
+        cost: finished.then(|| cost.value(dt)),
+        fault,
+        samples,
+        max_abs_error,
+        final_error,
+    }
+}
