@@ -18,9 +18,11 @@
 //! use impadm::mass::{MassSetup, ControllerKind};
 //! let setup = MassSetup::nominal(1300.0);        // thesis §2.7 parameters, k_e = 1300 N/m
 //! let run = setup.run(ControllerKind::Hybrid { duty: 0.6 }).unwrap();
-//! assert!(run.stable);
+//! assert!(run.stable());
 //! assert!(run.cost.unwrap() < 1e-4);
 //! ```
+
+#![cfg_attr(test, allow(clippy::float_cmp))] // exact comparisons in tests are deliberate
 
 pub mod control;
 pub mod cost;

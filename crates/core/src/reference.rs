@@ -43,7 +43,8 @@ impl Reference {
             let r = command.eval(t);
             let force = -stiffness.at(t) * s[0];
             let acc = r.acc
-                + (force - g.damping * (s[1] - r.vel) - g.stiffness * (s[0] - r.pos)) / g.inertia;
+                + (force - g.damping * (s[1] - r.vel) - g.stiffness * (s[0] - r.pos))
+                    * (1.0 / g.inertia);
             Vector2::new(s[1], acc)
         };
         self.state = rk4(f, t, &self.state, h);

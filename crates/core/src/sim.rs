@@ -154,6 +154,204 @@ impl<P: Plant, F: FnMut(&Sample<'_, P>)> Observer<P> for FnObserver<F> {
     }
 }
 
+/// A run in progress: the loop's state between outer samples, stepped one sample at a time.
+///
+/// [`simulate`] is a loop over [`Simulation::step`]; analyses that need the simulator's exact
+/// sample map (the stability module) drive the same `step`.
+pub struct Simulation<'a, P: Plant, C> {
+    plant: &'a P,
+    task: &'a Task,
+    cfg: SimConfig,
+    controller: &'a mut C,
+    x: P::State,
+    sensor: ForceSensor<<P::Io as Interface>::Force>,
+    reference: Reference,
+    cost: Cost,
+    k: usize,
+    samples: usize,
+    max_abs_error: f64,
+    final_error: f64,
+    fault: Option<Fault>,
+    done: bool,
+}
+
+impl<'a, P, C> Simulation<'a, P, C>
+where
+    P: Plant,
+    C: Controller<P::Io>,
+{
+    /// A run at `t = 0` with the plant at its initial state; resets the controller.
+    pub fn new(plant: &'a P, controller: &'a mut C, task: &'a Task, cfg: &SimConfig) -> Self {
+        let x = plant.initial_state();
+        let h = cfg.timing.plant_step();
+        let sensor = ForceSensor::new(
+            cfg.sensor,
+            h,
+            cfg.seed,
+            cfg.stream,
+            plant.contact_force(0.0, &x),
+        );
+        controller.reset();
+        Self {
+            plant,
+            task,
+            cfg: *cfg,
+            controller,
+            x,
+            sensor,
+            reference: Reference::new(task.target),
+            cost: Cost::new(),
+            k: 0,
+            samples: 0,
+            max_abs_error: 0.0,
+            final_error: 0.0,
+            fault: None,
+            done: false,
+        }
+    }
+
+    /// Whether the run has ended (all samples done, or a fault).
+    #[inline]
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// The index of the next sample.
+    #[inline]
+    pub fn sample_index(&self) -> usize {
+        self.k
+    }
+
+    /// The true plant state.
+    pub fn plant_state(&self) -> &P::State {
+        &self.x
+    }
+
+    /// Replaces the plant state (for analyses that probe the sample map).
+    pub fn set_plant_state(&mut self, x: P::State) {
+        self.x = x;
+    }
+
+    /// The force sensor.
+    pub fn sensor(&self) -> &ForceSensor<<P::Io as Interface>::Force> {
+        &self.sensor
+    }
+
+    /// The force sensor, mutably (for analyses that probe its delay line).
+    pub fn sensor_mut(&mut self) -> &mut ForceSensor<<P::Io as Interface>::Force> {
+        &mut self.sensor
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        self.controller
+    }
+
+    /// The controller, mutably.
+    pub fn controller_mut(&mut self) -> &mut C {
+        self.controller
+    }
+
+    /// Runs one outer sample: check, measure, control, then integrate to the next sample. At the
+    /// last sample it only measures and ends the run.
+    #[inline]
+    pub fn step<O: Observer<P>>(&mut self, observer: &mut O) {
+        if self.done {
+            return;
+        }
+        let plant = self.plant;
+        let timing = self.cfg.timing;
+        let dt = timing.sample_period;
+        let h = timing.plant_step();
+        let k = self.k;
+        let t = k as f64 * dt;
+        let x = self.x;
+        let pos = plant.normal_position(&x);
+        if !x.all_finite() || !pos.is_finite() || pos.abs() > self.cfg.divergence_bound {
+            self.fault = Some(Fault::Diverged {
+                time: t,
+                position: pos,
+            });
+            self.done = true;
+            return;
+        }
+        self.samples += 1;
+        let err = pos - self.reference.position();
+        self.cost.add(err);
+        self.max_abs_error = self.max_abs_error.max(err.abs());
+        self.final_error = err;
+        let measured = self.sensor.read();
+        let r = self.task.command.eval(t);
+        let last = k == self.cfg.samples;
+        let u = if last {
+            None
+        } else {
+            let input = Input {
+                t,
+                kin: plant.kinematics(&x),
+                force: measured,
+                reference: plant.reference(r),
+            };
+            match self.controller.update(&input) {
+                Ok(u) => Some(u),
+                Err(e) => {
+                    self.fault = Some(Fault::Control {
+                        time: t,
+                        reason: e.reason,
+                        position: e.position,
+                    });
+                    self.done = true;
+                    return;
+                }
+            }
+        };
+        if O::ENABLED {
+            observer.sample(&Sample {
+                k,
+                t,
+                state: &x,
+                command: u.as_ref(),
+                effort: u
+                    .as_ref()
+                    .map_or(Lin::zero(), |u| plant.effort(t, &x, u, t)),
+                force: plant.contact_force(t, &x),
+                measured,
+                command_position: r.pos,
+                position: pos,
+                reference: self.reference.position(),
+                phase: self.controller.phase(),
+                duty: self.controller.duty(),
+            });
+        }
+        let Some(u) = u else {
+            self.done = true;
+            return;
+        };
+        let stiffness = plant.stiffness();
+        let mut x = x;
+        for s in 0..timing.substeps {
+            let ts = t + f64::from(s) * h;
+            x = rk4(|tt, xx| plant.deriv(tt, xx, &u, t), ts, &x, h);
+            self.sensor.push(plant.contact_force(ts + h, &x));
+            self.reference.step(ts, h, stiffness, &self.task.command);
+        }
+        self.x = x;
+        self.k += 1;
+    }
+
+    /// The outcome so far (final once [`is_done`](Self::is_done)).
+    pub fn outcome(&self) -> Outcome {
+        let finished = self.fault.is_none() && self.done;
+        Outcome {
+            cost: finished.then(|| self.cost.value(self.cfg.timing.sample_period)),
+            fault: self.fault,
+            samples: self.samples,
+            max_abs_error: self.max_abs_error,
+            final_error: self.final_error,
+        }
+    }
+}
+
 /// Simulates `controller` on `plant` for `task` (see the module docs). The controller is reset
 /// first. Allocates only the sensor's delay line.
 pub fn simulate<P, C, O>(
@@ -168,109 +366,9 @@ where
     C: Controller<P::Io>,
     O: Observer<P>,
 {
-    let timing = cfg.timing;
-    let dt = timing.sample_period;
-    let h = timing.plant_step();
-    let substeps = timing.substeps;
-    let mut x = plant.initial_state();
-    let mut sensor = ForceSensor::new(
-        cfg.sensor,
-        h,
-        cfg.seed,
-        cfg.stream,
-        plant.contact_force(0.0, &x),
-    );
-    let mut reference = Reference::new(task.target);
-    let stiffness = plant.stiffness();
-    let mut cost = Cost::new();
-    let mut max_abs_error: f64 = 0.0;
-    let mut final_error = 0.0;
-    let mut fault = None;
-    let mut samples = 0;
-    controller.reset();
-
-    for k in 0..=cfg.samples {
-        let t = k as f64 * dt;
-        let pos = plant.normal_position(&x);
-        if !x.all_finite() || !pos.is_finite() || pos.abs() > cfg.divergence_bound {
-            fault = Some(Fault::Diverged {
-                time: t,
-                position: pos,
-            });
-            break;
-        }
-        samples += 1;
-        let err = pos - reference.position();
-        cost.add(err);
-        max_abs_error = max_abs_error.max(err.abs());
-        final_error = err;
-        let measured = sensor.read();
-        let r = task.command.eval(t);
-        if k == cfg.samples {
-            if O::ENABLED {
-                observer.sample(&Sample {
-                    k,
-                    t,
-                    state: &x,
-                    command: None,
-                    effort: Lin::zero(),
-                    force: plant.contact_force(t, &x),
-                    measured,
-                    command_position: r.pos,
-                    position: pos,
-                    reference: reference.position(),
-                    phase: controller.phase(),
-                    duty: controller.duty(),
-                });
-            }
-            break;
-        }
-        let input = Input {
-            t,
-            kin: plant.kinematics(&x),
-            force: measured,
-            reference: plant.reference(r),
-        };
-        let u = match controller.update(&input) {
-            Ok(u) => u,
-            Err(e) => {
-                fault = Some(Fault::Control {
-                    time: t,
-                    reason: e.reason,
-                    position: e.position,
-                });
-                break;
-            }
-        };
-        if O::ENABLED {
-            observer.sample(&Sample {
-                k,
-                t,
-                state: &x,
-                command: Some(&u),
-                effort: plant.effort(t, &x, &u, t),
-                force: plant.contact_force(t, &x),
-                measured,
-                command_position: r.pos,
-                position: pos,
-                reference: reference.position(),
-                phase: controller.phase(),
-                duty: controller.duty(),
-            });
-        }
-        for s in 0..substeps {
-            let ts = t + f64::from(s) * h;
-            x = rk4(|tt, xx| plant.deriv(tt, xx, &u, t), ts, &x, h);
-            sensor.push(plant.contact_force(ts + h, &x));
-            reference.step(ts, h, stiffness, &task.command);
-        }
+    let mut sim = Simulation::new(plant, controller, task, cfg);
+    while !sim.is_done() {
+        sim.step(observer);
     }
-    let finished = fault.is_none();
-    Outcome {
-        cost: finished.then(|| cost.value(dt)),
-        fault,
-        samples,
-        max_abs_error,
-        final_error,
-    }
+    sim.outcome()
 }

@@ -46,7 +46,8 @@ impl Plant for MassPlant {
         let f = self.drive(t, x, v, u, t_k);
         let f_ext = -self.stiffness.at(t) * x;
         let f_fric = -p.viscous * v - p.coulomb * sign0(v);
-        Vector2::new(v, (f + f_ext + f_fric) / p.mass)
+        // Multiplying by 1/m keeps the division off the RK4 stages' dependency chain.
+        Vector2::new(v, (f + f_ext + f_fric) * (1.0 / p.mass))
     }
 
     #[inline(always)]
