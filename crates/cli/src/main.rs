@@ -1,1 +1,48 @@
-fn main() {}
+//! `impadm` — simulate, sweep, train and analyse the adaptive hybrid impedance/admittance
+//! controller. See `impadm --help`.
+
+mod output;
+mod simulate;
+mod trace;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// impadm: simulate, tune and analyse the hybrid impedance/admittance controller.
+///
+/// The controller switches every δ = 20 ms between an impedance law and an admittance law (a stiff
+/// inner position servo), with duty cycle n (the admittance share of each period). impadm
+/// reproduces the experiments of the source thesis (Ott, Mukherjee & Nakamura's hybrid, made
+/// adaptive with a neural network) on a 1-DOF mass and a 2-link arm. Units are SI throughout.
+#[derive(Parser, Debug)]
+#[command(name = "impadm", version, about, long_about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scenario file and write its trace, summary and error plot.
+    ///
+    /// Writes into DIR (default `results/<scenario name>`): `scenario.resolved.toml` (every value
+    /// used, loadable again), `trace.csv` (one row per run and controller sample), `summary.json`
+    /// (cost J = ½∫(x − x_r)² dt per run, or null if the run diverged) and `error.png` /
+    /// `error.svg` (the deviation from the ideal trajectory, all runs overlaid). Output is staged
+    /// and moved into DIR only when complete.
+    Simulate(simulate::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

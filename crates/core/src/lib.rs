@@ -41,3 +41,8 @@ pub mod timing;
 
 pub use error::{Fault, ParamError};
 pub use timing::Timing;
+
+/// The README's Rust examples compile and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeDoctests;

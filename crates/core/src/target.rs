@@ -31,8 +31,8 @@ impl TargetImpedance {
     /// Checks that every coefficient is finite and `> 0`.
     pub fn validate(&self) -> Result<(), ParamError> {
         positive("inertia", self.inertia)?;
-        positive("damping", self.damping)?;
         positive("stiffness", self.stiffness)?;
+        positive("damping", self.damping)?;
         Ok(())
     }
 }

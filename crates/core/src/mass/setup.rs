@@ -55,7 +55,7 @@ impl MassSetup {
     /// Checks every parameter; field names are those of the scenario file.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.plant.validate().map_err(|e| e.within("mass"))?;
-        positive("model.mass", self.model_mass)?;
+        positive("mass.model_mass", self.model_mass)?;
         self.target.validate().map_err(|e| e.within("target"))?;
         self.servo.validate().map_err(|e| e.within("servo"))?;
         self.stiffness

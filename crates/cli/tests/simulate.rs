@@ -1,0 +1,177 @@
+//! `impadm simulate` end to end: outputs, overrides, and bad input that fails cleanly.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn impadm() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_impadm"))
+}
+
+fn scenarios() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn writes_trace_summary_resolved_scenario_and_plots() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("fig");
+    let st = impadm()
+        .arg("simulate")
+        .arg(scenarios().join("fig2_11_mass_ke1300.toml"))
+        .arg("--out")
+        .arg(&out)
+        .arg("-q")
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let s = summary(&out);
+    let runs = s["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 6);
+    for r in runs {
+        assert!(r["stable"].as_bool().unwrap(), "{r}");
+        let j = r["cost"].as_f64().unwrap();
+        assert!(j > 0.0 && j < 1e-4, "{r}");
+    }
+    let png = std::fs::read(out.join("error.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(
+        std::fs::read_to_string(out.join("error.svg"))
+            .unwrap()
+            .starts_with("<svg")
+    );
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "run,t,x,x_ref,error,x_cmd,v,command,force,force_measured,duty,phase"
+    );
+    assert_eq!(csv.lines().count(), 1 + 6 * 1001);
+    // The resolved scenario runs again to the same costs.
+    let again = tmp.path().join("again");
+    let st = impadm()
+        .arg("simulate")
+        .arg(out.join("scenario.resolved.toml"))
+        .arg("--out")
+        .arg(&again)
+        .arg("-q")
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert_eq!(summary(&again)["runs"], s["runs"]);
+    // No staging folder is left behind.
+    assert!(
+        std::fs::read_dir(&out).unwrap().all(|e| !e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .starts_with('.'))
+    );
+}
+
+#[test]
+fn set_overrides_every_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let st = impadm()
+        .args([
+            "simulate",
+            "--set",
+            "environment.stiffness=10",
+            "--set",
+            "sensor.noise=0",
+            "-q",
+            "--out",
+        ])
+        .arg(tmp.path())
+        .arg(scenarios().join("fig2_11_mass_ke1300.toml"))
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let s = summary(tmp.path());
+    // GOLDEN.md: impedance at 10 N/m, noise off: 2.6156e-4.
+    let j = s["runs"][0]["cost"].as_f64().unwrap();
+    assert!((j / 2.6156e-4 - 1.0).abs() < 0.01, "impedance J = {j}");
+}
+
+fn fails(args: &[&str], scenario_text: Option<&str>, needles: &[&str]) {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("s.toml");
+    if let Some(t) = scenario_text {
+        std::fs::write(&file, t).unwrap();
+    }
+    let out = tmp.path().join("out");
+    let o = impadm()
+        .arg("simulate")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .args(args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{args:?} succeeded");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: stderr {err:?} lacks {n:?}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .map(|d| d.map(|e| e.unwrap().file_name()).collect())
+        .unwrap_or_default();
+    assert!(leftovers.is_empty(), "partial output left: {leftovers:?}");
+}
+
+#[test]
+fn bad_input_fails_with_the_key_and_value_and_no_output() {
+    let good = "plant = \"mass\"\n[controller]\nkind = \"hybrid\"\nduty = 0.5\n[environment]\nstiffness = 100\n";
+    fails(&[], None, &["cannot read scenario", "s.toml"]);
+    fails(
+        &[],
+        Some("plant = \"mass\"\n[environment\n"),
+        &["invalid TOML", "line 2"],
+    );
+    fails(
+        &["--set", "environment.stiffness=-3"],
+        Some(good),
+        &["environment.stiffness = -3"],
+    );
+    fails(
+        &["--set", "controller.duty=2"],
+        Some(good),
+        &["controller.duty = 2", "[0, 1]"],
+    );
+    fails(&["--set", "controler.duty=0.2"], Some(good), &["controler"]);
+    fails(
+        &["--set", "controller.period=0.0015"],
+        Some(good),
+        &["controller.period = 0.0015", "multiple"],
+    );
+    fails(
+        &["--set", "sensor.delay=-1"],
+        Some(good),
+        &["sensor.delay = -1"],
+    );
+    fails(
+        &["--set", "timing.substeps=0"],
+        Some(good),
+        &["timing.substeps = 0"],
+    );
+    fails(
+        &["--set", "mass.mass=nan"],
+        Some(good),
+        &["mass.mass = nan"],
+    );
+    fails(&["--set", "nokeyvalue"], Some(good), &["KEY=VALUE"]);
+}
+
+#[test]
+fn help_explains_the_command() {
+    let o = impadm().args(["simulate", "--help"]).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success());
+    for needle in ["--set", "--out", "summary.json", "trace.csv"] {
+        assert!(text.contains(needle), "help lacks {needle}: {text}");
+    }
+}

@@ -1,0 +1,57 @@
+//! The controller's per-sample update does not allocate, and a whole run allocates only the
+//! sensor's delay line (once).
+
+use impadm::control::{AdmittanceControl, Controller, Hybrid, ImpedanceControl};
+use impadm::mass::{MassIo, MassKinematics, MassSetup};
+use impadm::plant::Input;
+use impadm::policy::FixedDuty;
+use impadm::profile::Ref1;
+
+fn drive<C: Controller<MassIo>>(c: &mut C) -> f64 {
+    let mut acc = 0.0;
+    for k in 0..5000 {
+        let t = f64::from(k) * 1e-3;
+        let input = Input {
+            t,
+            kin: MassKinematics {
+                x: 0.01 * t.sin(),
+                v: 0.01 * t.cos(),
+            },
+            force: -13.0 * t.sin(),
+            reference: Ref1 {
+                pos: 0.5,
+                vel: 0.0,
+                acc: 0.0,
+            },
+        };
+        match c.update(&input).unwrap() {
+            impadm::plant::Command::Effort(f) => acc += f,
+            impadm::plant::Command::Setpoint(sp) => acc += sp.x,
+        }
+    }
+    acc
+}
+
+#[test]
+fn controller_updates_do_not_allocate() {
+    let laws = MassSetup::nominal(1300.0).laws();
+    let mut hybrid = Hybrid::new(laws, FixedDuty(0.6), 20);
+    let mut imp = ImpedanceControl::new(laws);
+    let mut adm = AdmittanceControl::new(laws);
+    let info = allocation_counter::measure(|| {
+        std::hint::black_box(drive(&mut hybrid) + drive(&mut imp) + drive(&mut adm));
+    });
+    assert_eq!(info.count_total, 0, "{info:?}");
+}
+
+#[test]
+fn a_run_allocates_only_the_delay_line() {
+    let s = MassSetup::nominal(1300.0);
+    let mut c = Hybrid::new(s.laws(), FixedDuty(0.6), 20);
+    let (plant, task) = (s.plant(), s.task());
+    let info = allocation_counter::measure(|| {
+        let o = impadm::sim::simulate(&plant, &mut c, &task, &s.sim, &mut ());
+        std::hint::black_box(o);
+    });
+    assert_eq!(info.count_total, 1, "{info:?}");
+}

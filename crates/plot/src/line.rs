@@ -1,0 +1,259 @@
+//! Stacked line-plot panels.
+
+use crate::PlotError;
+use crate::style::{PALETTE, ensure_fonts, tick};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend label.
+    pub name: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates (non-finite values are skipped).
+    pub y: Vec<f64>,
+    /// Draw dashed (for references and thresholds).
+    pub dashed: bool,
+}
+
+impl Series {
+    /// A solid curve.
+    pub fn new(name: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Self {
+        Self {
+            name: name.into(),
+            x,
+            y,
+            dashed: false,
+        }
+    }
+}
+
+/// One panel: axes with curves.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Panel {
+    /// Ordinate label, with unit.
+    pub y_label: String,
+    /// The curves.
+    pub series: Vec<Series>,
+    /// Fixed ordinate range; automatic if `None`.
+    pub y_range: Option<(f64, f64)>,
+}
+
+/// Panels stacked vertically over a shared abscissa.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Figure {
+    /// Title above the first panel.
+    pub title: String,
+    /// Abscissa label, with unit.
+    pub x_label: String,
+    /// The panels, top to bottom.
+    pub panels: Vec<Panel>,
+    /// Pixel size (width, height); default 1000 × 320 per panel + 80.
+    pub size: Option<(u32, u32)>,
+}
+
+/// Writes `figure` as a PNG and an SVG.
+pub fn save_figure(figure: &Figure, png: &Path, svg: &Path) -> Result<(), PlotError> {
+    ensure_fonts();
+    let n = figure.panels.len().max(1) as u32;
+    let size = figure.size.unwrap_or((1000, 80 + 320 * n));
+    let present_err = |p: &Path, e: String| PlotError::Draw {
+        path: p.display().to_string(),
+        message: e,
+    };
+    {
+        let root = BitMapBackend::new(png, size).into_drawing_area();
+        draw(figure, &root, png)?;
+        root.present()
+            .map_err(|e| present_err(png, e.to_string()))?;
+    }
+    let root = SVGBackend::new(svg, size).into_drawing_area();
+    draw(figure, &root, svg)?;
+    root.present()
+        .map_err(|e| present_err(svg, e.to_string()))?;
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(
+    figure: &Figure,
+    root: &DrawingArea<DB, Shift>,
+    path: &Path,
+) -> Result<(), PlotError> {
+    let fail = |m: String| PlotError::Draw {
+        path: path.display().to_string(),
+        message: m,
+    };
+    if figure.panels.is_empty() || figure.panels.iter().all(|p| p.series.is_empty()) {
+        return Err(PlotError::Data {
+            path: path.display().to_string(),
+            message: "nothing to plot".into(),
+        });
+    }
+    root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
+    let (top, body) = root.split_vertically(40);
+    top.titled(&figure.title, ("sans-serif", 22))
+        .map_err(|e| fail(e.to_string()))?;
+    let x_range = x_range(figure);
+    let areas = body.split_evenly((figure.panels.len(), 1));
+    for (i, (panel, area)) in figure.panels.iter().zip(areas.iter()).enumerate() {
+        let last = i + 1 == figure.panels.len();
+        draw_panel(
+            panel,
+            area,
+            x_range,
+            if last { &figure.x_label } else { "" },
+        )
+        .map_err(fail)?;
+    }
+    Ok(())
+}
+
+fn x_range(figure: &Figure) -> (f64, f64) {
+    let xs = figure
+        .panels
+        .iter()
+        .flat_map(|p| p.series.iter())
+        .flat_map(|s| s.x.iter().copied());
+    padded(finite_range(xs), 0.0)
+}
+
+fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        })
+}
+
+/// A range widened by `pad` of its span, never empty.
+fn padded((lo, hi): (f64, f64), pad: f64) -> (f64, f64) {
+    if !lo.is_finite() || !hi.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= f64::EPSILON * lo.abs().max(1e-300) {
+        let d = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
+        return (lo - d, hi + d);
+    }
+    let d = (hi - lo) * pad;
+    (lo - d, hi + d)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    panel: &Panel,
+    area: &DrawingArea<DB, Shift>,
+    (x0, x1): (f64, f64),
+    x_label: &str,
+) -> Result<(), String> {
+    let ys = panel.series.iter().flat_map(|s| s.y.iter().copied());
+    let (y0, y1) = panel
+        .y_range
+        .unwrap_or_else(|| padded(finite_range(ys), 0.05));
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(if x_label.is_empty() { 28 } else { 48 })
+        .y_label_area_size(84)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    let (xs, ys) = (x1 - x0, y1 - y0);
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(panel.y_label.as_str())
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .x_label_formatter(&|v| tick(*v, xs))
+        .y_label_formatter(&|v| tick(*v, ys))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (i, s) in panel.series.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        let pts: Vec<(f64, f64)> =
+            s.x.iter()
+                .zip(&s.y)
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|(x, y)| (*x, *y))
+                .collect();
+        let style = color.stroke_width(2);
+        let anno = if s.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                .map_err(|e| e.to_string())?
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(|e| e.to_string())?
+        };
+        anno.label(s.name.as_str()).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))
+        });
+    }
+    if panel.series.iter().any(|s| !s.name.is_empty()) {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(("sans-serif", 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_a_valid_png_and_svg() {
+        let dir = std::env::temp_dir().join(format!("impadm-plot-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let t: Vec<f64> = (0..200).map(|i| f64::from(i) * 0.005).collect();
+        let fig = Figure {
+            title: "test".into(),
+            x_label: "t (s)".into(),
+            panels: vec![
+                Panel {
+                    y_label: "x − x_r (m)".into(),
+                    series: vec![Series::new(
+                        "sin",
+                        t.clone(),
+                        t.iter().map(|v| 1e-3 * v.sin()).collect(),
+                    )],
+                    y_range: None,
+                },
+                Panel {
+                    y_label: "n".into(),
+                    series: vec![Series::new("", t.clone(), vec![0.5; 200])],
+                    y_range: Some((0.0, 1.0)),
+                },
+            ],
+            size: None,
+        };
+        let (png, svg) = (dir.join("a.png"), dir.join("a.svg"));
+        save_figure(&fig, &png, &svg).unwrap();
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(
+            text.starts_with("<svg") && text.contains("x − x_r (m)"),
+            "{}",
+            &text[..200.min(text.len())]
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_empty_figure_is_an_error() {
+        let fig = Figure::default();
+        let p = std::env::temp_dir().join("impadm-empty.png");
+        assert!(matches!(
+            save_figure(&fig, &p, &p.with_extension("svg")),
+            Err(PlotError::Data { .. })
+        ));
+    }
+}

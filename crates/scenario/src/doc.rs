@@ -1,0 +1,314 @@
+//! The scenario schema: what a run's TOML document may hold.
+//!
+//! Every field is optional in the file; [`crate::load_str`] fills the defaults (which depend on the
+//! plant) and writes them back, so a resolved document names every value a run used.
+
+use serde::de::Error as _;
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// Which plant a run simulates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlantKind {
+    /// The 1-DOF mass of thesis ch. 2.
+    #[default]
+    Mass,
+    /// The 2-link arm of thesis ch. 3.
+    Arm,
+}
+
+/// One run's document (the base merged with the run's overrides).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunDoc {
+    /// Title of the scenario (figures, reports).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub title: Option<String>,
+    /// Free text describing the scenario.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The run's label (defaults to the controller's label).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// `"mass"` or `"arm"`.
+    #[serde(default)]
+    pub plant: PlantKind,
+    /// Simulated time `T_sim` (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+    /// Seed of the force-noise generator.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// Normal displacement beyond which a run counts as diverged (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub divergence_bound: Option<f64>,
+    /// Clocks.
+    #[serde(default)]
+    pub timing: TimingDoc,
+    /// The 1-DOF plant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<MassDoc>,
+    /// The desired impedance along the controlled direction.
+    #[serde(default)]
+    pub target: TargetDoc,
+    /// The drive's inner position servo.
+    #[serde(default)]
+    pub servo: ServoDoc,
+    /// The controller.
+    #[serde(default)]
+    pub controller: ControllerDoc,
+    /// The environment.
+    #[serde(default)]
+    pub environment: EnvironmentDoc,
+    /// The commanded virtual position.
+    #[serde(default)]
+    pub command: CommandDoc,
+    /// The force sensor.
+    #[serde(default)]
+    pub sensor: SensorDoc,
+}
+
+/// `[timing]`: the two clocks of the digital loop.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimingDoc {
+    /// `T`, the controller's sample period (s). Default 0.001.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_period: Option<f64>,
+    /// Plant/servo RK4 steps per sample. Default 10.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub substeps: Option<u32>,
+}
+
+/// `[mass]`: the 1-DOF plant's true parameters and the controllers' model mass.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MassDoc {
+    /// `m` (kg). Default 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// `m̂`, the mass the controllers use (kg). Default 0.8.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_mass: Option<f64>,
+    /// `c_v`, viscous friction (N s/m). Default 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub viscous: Option<f64>,
+    /// `F_c`, Coulomb friction (N). Default 3.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coulomb: Option<f64>,
+}
+
+/// `[target]`: the desired impedance `M_d ë + D_d ė + K_d e = F_ext` (eq 2.2).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetDoc {
+    /// `M_d` (kg). Default 0.8 (mass), 1 (arm).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<f64>,
+    /// `K_d` (N/m). Default 100.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    /// `D_d` (N s/m). Default `2·0.7·sqrt(K_d M_d)`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping: Option<f64>,
+}
+
+/// `[servo]`: the drive's PD position loop `F = k_p (x_d − x) − k_v ẋ` (eq 2.6).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoDoc {
+    /// `k_p` (N/m). Default 1e6.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kp: Option<f64>,
+    /// `k_v` (N s/m). Default `2·0.7·sqrt(k_p m)` (mass).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kv: Option<f64>,
+}
+
+/// The controller's kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKindDoc {
+    /// Pure impedance control.
+    Impedance,
+    /// Pure admittance control.
+    Admittance,
+    /// The hybrid switch.
+    #[default]
+    Hybrid,
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerDoc {
+    /// `"impedance"`, `"admittance"` or `"hybrid"` (default).
+    #[serde(default)]
+    pub kind: ControllerKindDoc,
+    /// The fixed duty cycle `n ∈ [0, 1]` of the hybrid.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duty: Option<f64>,
+    /// `δ`, the switching period (s); a whole multiple of the sample period. Default 0.02.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub period: Option<f64>,
+}
+
+/// `[environment]`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentDoc {
+    /// `k_e(t)`: a number (N/m) or a profile table.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<StiffnessDoc>,
+}
+
+/// A stiffness: a constant (a number) or a profile (a table with `kind`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum StiffnessDoc {
+    /// `stiffness = 1300`.
+    Constant(f64),
+    /// `stiffness = { kind = "…", … }`.
+    Profile(StiffnessProfileDoc),
+}
+
+impl<'de> Deserialize<'de> for StiffnessDoc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = toml::Value::deserialize(d)?;
+        match v {
+            toml::Value::Integer(i) => Ok(StiffnessDoc::Constant(i as f64)),
+            toml::Value::Float(x) => Ok(StiffnessDoc::Constant(x)),
+            toml::Value::Table(_) => StiffnessProfileDoc::deserialize(v)
+                .map(StiffnessDoc::Profile)
+                .map_err(|e| D::Error::custom(e.message())),
+            other => Err(D::Error::custom(format!(
+                "expected a number (N/m) or a profile table {{ kind = \"piecewise\" | \"exponential\" | \"ramp\", … }}, found {}",
+                other.type_str()
+            ))),
+        }
+    }
+}
+
+/// A time-varying stiffness (N/m, s).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum StiffnessProfileDoc {
+    /// Constant, written as a table.
+    Constant {
+        /// The stiffness (N/m).
+        value: f64,
+    },
+    /// `values[i]` from `times[i]` on; `values[0]` before `times[0]`.
+    Piecewise {
+        /// Switching times (s), increasing.
+        times: Vec<f64>,
+        /// Levels (N/m).
+        values: Vec<f64>,
+    },
+    /// `from` before `start`, then `to + (from − to)·exp(−(t − start)/tau)`.
+    Exponential {
+        /// Initial stiffness (N/m).
+        from: f64,
+        /// Asymptotic stiffness (N/m).
+        to: f64,
+        /// Start of the change (s).
+        #[serde(default)]
+        start: f64,
+        /// Time constant (s).
+        tau: f64,
+    },
+    /// Linear from `from` at `start` to `to` at `end`.
+    Ramp {
+        /// Stiffness before `start` (N/m).
+        from: f64,
+        /// Stiffness after `end` (N/m).
+        to: f64,
+        /// Start of the change (s).
+        #[serde(default)]
+        start: f64,
+        /// End of the change (s).
+        end: f64,
+    },
+}
+
+/// `[command]`: the commanded virtual position along the controlled direction (m, s); `kind`
+/// defaults to `"step"`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum CommandDoc {
+    /// A step of `amplitude` at `start`.
+    Step {
+        /// Height (m). Default 0.5.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        amplitude: Option<f64>,
+        /// Time (s). Default 0.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        start: Option<f64>,
+    },
+    /// A linear rise to `amplitude` over `rise`.
+    Ramp {
+        /// Final value (m).
+        amplitude: f64,
+        /// Start time (s). Default 0.
+        #[serde(default)]
+        start: f64,
+        /// Rise duration (s).
+        rise: f64,
+    },
+    /// Up to `amplitude` over `rise`, back to 0 over `fall` (default: `rise`).
+    Triangle {
+        /// Peak (m).
+        amplitude: f64,
+        /// Start time (s). Default 0.
+        #[serde(default)]
+        start: f64,
+        /// Rise duration (s).
+        rise: f64,
+        /// Fall duration (s).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        fall: Option<f64>,
+    },
+    /// Up over `rise`, hold for `hold`, down over `fall` (default: `rise`).
+    Trapezoid {
+        /// Plateau (m).
+        amplitude: f64,
+        /// Start time (s). Default 0.
+        #[serde(default)]
+        start: f64,
+        /// Rise duration (s).
+        rise: f64,
+        /// Plateau duration (s).
+        hold: f64,
+        /// Fall duration (s).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        fall: Option<f64>,
+    },
+    /// Consecutive steps: `values[i]` from `times[i]` on.
+    Steps {
+        /// Step times (s), increasing.
+        times: Vec<f64>,
+        /// Levels (m).
+        values: Vec<f64>,
+    },
+}
+
+impl Default for CommandDoc {
+    fn default() -> Self {
+        CommandDoc::Step {
+            amplitude: None,
+            start: None,
+        }
+    }
+}
+
+/// `[sensor]`: the force sensor.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorDoc {
+    /// `T_d`, the force measurement delay (s). Default 0.002.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delay: Option<f64>,
+    /// `σ`, the force noise standard deviation per component (N). Default 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise: Option<f64>,
+}
