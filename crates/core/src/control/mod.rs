@@ -167,3 +167,42 @@ impl ControllerKind {
         }
     }
 }
+
+/// A controller with any duty policy: what a scenario's `[controller]` resolves to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControllerSpec {
+    /// Pure impedance control.
+    Impedance,
+    /// Pure admittance control.
+    Admittance,
+    /// The hybrid with a duty policy.
+    Hybrid(crate::policy::Policy),
+}
+
+impl From<ControllerKind> for ControllerSpec {
+    fn from(k: ControllerKind) -> Self {
+        match k {
+            ControllerKind::Impedance => ControllerSpec::Impedance,
+            ControllerKind::Admittance => ControllerSpec::Admittance,
+            ControllerKind::Hybrid { duty } => {
+                ControllerSpec::Hybrid(crate::policy::Policy::Fixed(crate::policy::FixedDuty(duty)))
+            }
+        }
+    }
+}
+
+impl ControllerSpec {
+    /// A short label: `impedance`, `admittance`, `hybrid n=0.60`, `hybrid (map)`, `hybrid (neural)`.
+    pub fn label(&self) -> String {
+        use crate::policy::Policy;
+        match self {
+            ControllerSpec::Impedance => "impedance".into(),
+            ControllerSpec::Admittance => "admittance".into(),
+            ControllerSpec::Hybrid(Policy::Fixed(d)) => {
+                ControllerKind::Hybrid { duty: d.0 }.label()
+            }
+            ControllerSpec::Hybrid(Policy::Map(_)) => "hybrid (map)".into(),
+            ControllerSpec::Hybrid(Policy::Neural(_)) => "hybrid (neural)".into(),
+        }
+    }
+}

@@ -1,9 +1,11 @@
 //! Every parameter of a 1-DOF run in one value.
 
 use super::{MassIo, MassLaws, MassParams, MassPlant, ServoGains};
-use crate::control::{AdmittanceControl, Controller, ControllerKind, Hybrid, ImpedanceControl};
+use crate::control::{
+    AdmittanceControl, Controller, ControllerKind, ControllerSpec, Hybrid, ImpedanceControl,
+};
 use crate::error::{ParamError, positive};
-use crate::policy::{DutyPolicy, FixedDuty};
+use crate::policy::{DutyPolicy, Policy};
 use crate::profile::{CommandProfile, Stiffness};
 use crate::sim::{Observer, Outcome, SimConfig, Task, simulate};
 use crate::target::TargetImpedance;
@@ -107,35 +109,53 @@ impl MassSetup {
         kind: ControllerKind,
         observer: &mut O,
     ) -> Result<Outcome, ParamError> {
+        self.run_spec(&kind.into(), observer)
+    }
+
+    /// Runs any controller with an observer, after validating the setup and the policy (a
+    /// duty in [0, 1]; a network with the 1-DOF's three inputs).
+    pub fn run_spec<O: Observer<MassPlant>>(
+        &self,
+        spec: &ControllerSpec,
+        observer: &mut O,
+    ) -> Result<Outcome, ParamError> {
         self.validate()?;
-        if let ControllerKind::Hybrid { duty } = kind {
-            if !(0.0..=1.0).contains(&duty) {
+        match spec {
+            ControllerSpec::Hybrid(Policy::Fixed(d)) if !(0.0..=1.0).contains(&d.0) => {
                 return Err(ParamError::new(
                     "controller.duty",
-                    duty,
+                    d.0,
                     "must lie in [0, 1]",
                 ));
             }
+            ControllerSpec::Hybrid(Policy::Neural(net)) if net.inputs() != 3 => {
+                return Err(ParamError::new(
+                    "controller.weights",
+                    net.inputs() as f64,
+                    "inputs: the 1-DOF network has 3 inputs (x, ẋ, F̃)",
+                ));
+            }
+            _ => {}
         }
         let plant = self.plant();
         let task = self.task();
         let laws = self.laws();
-        Ok(match kind {
-            ControllerKind::Impedance => simulate(
+        Ok(match spec {
+            ControllerSpec::Impedance => simulate(
                 &plant,
                 &mut ImpedanceControl::new(laws),
                 &task,
                 &self.sim,
                 observer,
             ),
-            ControllerKind::Admittance => simulate(
+            ControllerSpec::Admittance => simulate(
                 &plant,
                 &mut AdmittanceControl::new(laws),
                 &task,
                 &self.sim,
                 observer,
             ),
-            ControllerKind::Hybrid { duty } => self.run_hybrid(FixedDuty(duty), observer),
+            ControllerSpec::Hybrid(policy) => self.run_hybrid(policy.clone(), observer),
         })
     }
 

@@ -3,6 +3,12 @@
 //! A policy is asked once per switching period, at the period's first sample, with that sample's
 //! time and feature vector (1-DOF: `x, ẋ, F̃`); the hybrid quantises and holds its answer.
 
+mod map;
+mod neural;
+
+pub use map::{DutyMap, MapPolicy};
+pub use neural::{HIDDEN, MAX_INPUTS, NeuralPolicy, sigmoid};
+
 /// Chooses the duty cycle `n ∈ [0, 1]` for the coming switching period.
 pub trait DutyPolicy {
     /// The duty cycle for the period starting at `t` with measured `features`.
@@ -19,6 +25,28 @@ impl DutyPolicy for FixedDuty {
     #[inline]
     fn duty(&mut self, _t: f64, _features: &[f64]) -> f64 {
         self.0
+    }
+}
+
+/// Any of the policies, chosen at run time (dispatch once per switching period).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Policy {
+    /// A fixed duty cycle.
+    Fixed(FixedDuty),
+    /// `n(k_e)` for a known stiffness.
+    Map(MapPolicy),
+    /// The neural network.
+    Neural(NeuralPolicy),
+}
+
+impl DutyPolicy for Policy {
+    #[inline]
+    fn duty(&mut self, t: f64, features: &[f64]) -> f64 {
+        match self {
+            Policy::Fixed(p) => p.duty(t, features),
+            Policy::Map(p) => p.duty(t, features),
+            Policy::Neural(p) => p.duty(t, features),
+        }
     }
 }
 
