@@ -24,6 +24,7 @@
 
 #![cfg_attr(test, allow(clippy::float_cmp))] // exact comparisons in tests are deliberate
 
+pub mod arm;
 pub mod control;
 pub mod cost;
 pub mod error;
