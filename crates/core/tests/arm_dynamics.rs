@@ -98,16 +98,26 @@ fn mass_points(p: &ArmParams, q: &Vector2<f64>) -> [(f64, Vector2<f64>); 6] {
     ]
 }
 
-/// `T(q, q̇)`: point velocities from central differences of the point positions in `q`, rotor
-/// energies `½ J_i q̇_i²`.
+/// The five-point central difference `f'(0) ≈ (f(−2h) − 8 f(−h) + 8 f(h) − f(2h)) / 12h`
+/// (truncation ~h⁴, rounding ~1e-16/h), for any vector-space value.
+fn d5<V>(f: impl Fn(f64) -> V, h: f64) -> V
+where
+    V: std::ops::Sub<Output = V> + std::ops::Mul<f64, Output = V> + std::ops::Add<Output = V>,
+{
+    (f(-2.0 * h) - f(2.0 * h) + (f(h) - f(-h)) * 8.0) * (1.0 / (12.0 * h))
+}
+
+/// Step of the finite differences: with the five-point stencil, truncation ~h⁴ ≈ 1e-12 and
+/// rounding ~1e-16/h ≈ 1e-13 relative per derivative (the nested ones for `C q̇` add up).
+const FD: f64 = 1e-3;
+
+/// `T(q, q̇)`: point velocities `d/dt r(q + t q̇)` by finite differences of the point positions,
+/// rotor energies `½ J_i q̇_i²`.
 fn kinetic(p: &ArmParams, q: &Vector2<f64>, w: &Vector2<f64>) -> f64 {
-    let eps = 1e-5;
-    let plus = mass_points(p, &(q + w * eps));
-    let minus = mass_points(p, &(q - w * eps));
     let mut t = 0.5 * (p.motor_inertia_1 * w[0] * w[0] + p.motor_inertia_2 * w[1] * w[1]);
-    for (a, b) in plus.iter().zip(minus.iter()) {
-        let v = (a.1 - b.1) / (2.0 * eps);
-        t += 0.5 * a.0 * v.norm_squared();
+    for i in 0..6 {
+        let v = d5(|s| mass_points(p, &(q + w * s))[i].1, FD);
+        t += 0.5 * mass_points(p, q)[i].0 * v.norm_squared();
     }
     t
 }
@@ -128,7 +138,6 @@ fn numeric_inertia(p: &ArmParams, q: &Vector2<f64>) -> Matrix2<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
     #[test]
     fn dynamics_agree_with_a_numeric_lagrangian(
         q1 in angle(), q2 in angle(), w1 in rate(), w2 in rate()
@@ -138,39 +147,27 @@ proptest! {
             let d = ArmDynamics::new(&p);
             let m_num = numeric_inertia(&p, &q);
             let m = d.inertia(&q);
-            prop_assert!((m - m_num).abs().max() < 1e-7, "M {m} vs Lagrangian {m_num}");
+            prop_assert!((m - m_num).abs().max() < 1e-10, "M {m} vs Lagrangian {m_num}");
 
             // G = ∂V/∂q.
-            let h = 1e-5;
-            let dv = |k: usize| {
-                let mut e = Vector2::zeros();
-                e[k] = h;
-                (potential(&p, &(q + e)) - potential(&p, &(q - e))) / (2.0 * h)
-            };
+            let unit = |k: usize| if k == 0 { Vector2::new(1.0, 0.0) } else { Vector2::new(0.0, 1.0) };
+            let dv = |k: usize| d5(|s| potential(&p, &(q + unit(k) * s)), FD);
             let g_num = Vector2::new(dv(0), dv(1));
             let g = d.gravity(&q);
-            prop_assert!((g - g_num).abs().max() < 1e-6, "G {g} vs ∂V/∂q {g_num}");
+            prop_assert!((g - g_num).abs().max() < 1e-8, "G {g} vs ∂V/∂q {g_num}");
 
-            // Euler–Lagrange: d/dt(∂T/∂q̇) − ∂T/∂q = M q̈ + (Ṁ q̇ − ∂T/∂q), so C q̇ = Ṁ q̇ − ∂T/∂q.
-            let dm = 1e-4;
-            let mdot = (numeric_inertia(&p, &(q + w * dm)) - numeric_inertia(&p, &(q - w * dm)))
-                / (2.0 * dm);
-            let dt = |k: usize| {
-                let mut e = Vector2::zeros();
-                e[k] = dm;
-                (kinetic(&p, &(q + e), &w) - kinetic(&p, &(q - e), &w)) / (2.0 * dm)
-            };
+            // Euler–Lagrange: d/dt(∂T/∂q̇) − ∂T/∂q = M q̈ + (Ṁ q̇ − ∂T/∂q), so C q̇ = Ṁ q̇ − ∂T/∂q,
+            // with Ṁ = d/dt M(q + t q̇) from the numeric M.
+            let mdot = d5(|s| numeric_inertia(&p, &(q + w * s)), FD);
+            let dt = |k: usize| d5(|s| kinetic(&p, &(q + unit(k) * s), &w), FD);
             let cq_num = mdot * w - Vector2::new(dt(0), dt(1));
             let cq = d.coriolis_torque(&q, &w);
-            prop_assert!((cq - cq_num).abs().max() < 1e-5, "C q̇ {cq} vs Euler–Lagrange {cq_num}");
+            // Tolerance: the numeric M's rounding (~1e-11) times ~|q̇|/h (measured ≤ 5.4e-8).
+            prop_assert!((cq - cq_num).abs().max() < 3e-7, "C q̇ {cq} vs Euler–Lagrange {cq_num}");
 
             // The potential the code uses for energy checks has the same gradient.
-            let vd = |k: usize| {
-                let mut e = Vector2::zeros();
-                e[k] = h;
-                (d.potential_energy(&(q + e)) - d.potential_energy(&(q - e))) / (2.0 * h)
-            };
-            prop_assert!((Vector2::new(vd(0), vd(1)) - g).abs().max() < 1e-6);
+            let vd = |k: usize| d5(|s| d.potential_energy(&(q + unit(k) * s)), FD);
+            prop_assert!((Vector2::new(vd(0), vd(1)) - g).abs().max() < 1e-8);
         }
     }
 }
