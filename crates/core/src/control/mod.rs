@@ -170,6 +170,7 @@ impl ControllerKind {
 
 /// A controller with any duty policy: what a scenario's `[controller]` resolves to.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // built once per run; the network's weights stay inline
 pub enum ControllerSpec {
     /// Pure impedance control.
     Impedance,

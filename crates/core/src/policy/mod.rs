@@ -30,6 +30,7 @@ impl DutyPolicy for FixedDuty {
 
 /// Any of the policies, chosen at run time (dispatch once per switching period).
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // the network's weights stay inline: no indirection per period
 pub enum Policy {
     /// A fixed duty cycle.
     Fixed(FixedDuty),
