@@ -3,9 +3,11 @@
 use super::{
     ArmIo, ArmLaws, ArmParams, ArmPlant, ArmServo, ArmTarget, JointFriction, SINGULAR_DET, Wall,
 };
-use crate::control::{AdmittanceControl, Controller, ControllerKind, Hybrid, ImpedanceControl};
+use crate::control::{
+    AdmittanceControl, Controller, ControllerKind, ControllerSpec, Hybrid, ImpedanceControl,
+};
 use crate::error::{ParamError, finite};
-use crate::policy::{DutyPolicy, FixedDuty};
+use crate::policy::{DutyPolicy, Policy};
 use crate::profile::{CommandProfile, Stiffness};
 use crate::sim::{Observer, Outcome, SimConfig, Task, simulate};
 use nalgebra::Vector2;
@@ -142,23 +144,41 @@ impl ArmSetup {
         kind: ControllerKind,
         observer: &mut O,
     ) -> Result<Outcome, ParamError> {
+        self.run_spec(&kind.into(), observer)
+    }
+
+    /// Runs any controller with an observer, after validating the setup and the policy (a duty
+    /// in [0, 1]; a network with the arm's six inputs).
+    pub fn run_spec<O: Observer<ArmPlant>>(
+        &self,
+        spec: &ControllerSpec,
+        observer: &mut O,
+    ) -> Result<Outcome, ParamError> {
         self.validate()?;
-        if let ControllerKind::Hybrid { duty } = kind {
-            if !(0.0..=1.0).contains(&duty) {
+        match spec {
+            ControllerSpec::Hybrid(Policy::Fixed(d)) if !(0.0..=1.0).contains(&d.0) => {
                 return Err(ParamError::new(
                     "controller.duty",
-                    duty,
+                    d.0,
                     "must lie in [0, 1]",
                 ));
             }
+            ControllerSpec::Hybrid(Policy::Neural(net)) if net.inputs() != 6 => {
+                return Err(ParamError::new(
+                    "controller.weights",
+                    net.inputs() as f64,
+                    "inputs: the arm's network has 6 inputs (x, ẋ, F_x, y, ẏ, F_y)",
+                ));
+            }
+            _ => {}
         }
         let laws = self.laws();
-        Ok(match kind {
-            ControllerKind::Impedance => self.run_with(&mut ImpedanceControl::new(laws), observer),
-            ControllerKind::Admittance => {
+        Ok(match spec {
+            ControllerSpec::Impedance => self.run_with(&mut ImpedanceControl::new(laws), observer),
+            ControllerSpec::Admittance => {
                 self.run_with(&mut AdmittanceControl::new(laws), observer)
             }
-            ControllerKind::Hybrid { duty } => self.run_hybrid(FixedDuty(duty), observer),
+            ControllerSpec::Hybrid(policy) => self.run_hybrid(policy.clone(), observer),
         })
     }
 
