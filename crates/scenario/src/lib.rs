@@ -23,6 +23,7 @@ mod doc;
 mod error;
 mod load;
 mod overrides;
+pub mod weights;
 
 pub use doc::{
     CommandDoc, ControllerDoc, ControllerKindDoc, EnvironmentDoc, MassDoc, PlantKind, RunDoc,
