@@ -1,12 +1,13 @@
 //! `impadm simulate`: run a scenario's runs and write trace, summary and plots.
 
 use crate::output::Staging;
-use crate::trace::{MassRecorder, Trace};
+use crate::trace::{ArmRecorder, MassRecorder, Trace};
 use anyhow::{Context, Result, bail};
-use impadm::control::ControllerKind;
+use impadm::control::ControllerSpec;
+use impadm::policy::Policy;
 use impadm::sim::Outcome;
 use impadm_plot::{Figure, Panel, Series, save_figure};
-use impadm_scenario::{Override, RunDoc, Scenario, Setup, load_str};
+use impadm_scenario::{Override, PlantKind, RunDoc, Scenario, Setup, load_file};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -32,20 +33,21 @@ pub struct Args {
 /// One run's result.
 pub struct RunResult {
     pub name: String,
-    pub controller: ControllerKind,
+    pub controller: ControllerSpec,
     pub outcome: Outcome,
     pub trace: Trace,
 }
 
 /// Reads and resolves a scenario file with overrides.
 pub fn load_scenario(path: &Path, sets: &[String]) -> Result<Scenario> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scenario {}", path.display()))?;
     let overrides = sets
         .iter()
         .map(|s| Override::parse(s))
         .collect::<Result<Vec<_>, _>>()?;
-    load_str(&text, &overrides).with_context(|| format!("in scenario {}", path.display()))
+    if !path.is_file() {
+        bail!("cannot read scenario {}: no such file", path.display());
+    }
+    load_file(path, &overrides).with_context(|| format!("in scenario {}", path.display()))
 }
 
 /// Runs every run of `scenario`, recording traces.
@@ -54,16 +56,32 @@ pub fn run_all(scenario: &Scenario) -> Result<Vec<RunResult>> {
         .runs
         .iter()
         .map(|run| {
-            let Setup::Mass(setup) = &run.setup;
-            let mut rec = MassRecorder::new(setup.sim.samples);
-            let outcome = setup
-                .run_observed(run.controller, &mut rec)
-                .with_context(|| format!("run \"{}\"", run.name))?;
+            let ctx = || format!("run \"{}\"", run.name);
+            let (outcome, trace) = match &run.setup {
+                Setup::Mass(setup) => {
+                    let mut rec = MassRecorder::new(setup.sim.samples);
+                    (
+                        setup
+                            .run_spec(&run.controller, &mut rec)
+                            .with_context(ctx)?,
+                        rec.0,
+                    )
+                }
+                Setup::Arm(setup) => {
+                    let mut rec = ArmRecorder::new(setup);
+                    (
+                        setup
+                            .run_spec(&run.controller, &mut rec)
+                            .with_context(ctx)?,
+                        rec.trace,
+                    )
+                }
+            };
             Ok(RunResult {
                 name: run.name.clone(),
-                controller: run.controller,
+                controller: run.controller.clone(),
                 outcome,
-                trace: rec.0,
+                trace,
             })
         })
         .collect()
@@ -99,7 +117,7 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Writes the resolved scenario, the trace, the summary and the error plot into `staging`.
+/// Writes the resolved scenario, the trace, the summary and the plots into `staging`.
 pub fn write_outputs(
     staging: &Staging,
     source: &Path,
@@ -116,6 +134,18 @@ pub fn write_outputs(
     )?;
     let fig = error_figure(title, results);
     save_figure(&fig, &staging.path("error.png"), &staging.path("error.svg"))?;
+    if scenario
+        .runs
+        .first()
+        .is_some_and(|r| r.resolved.plant == PlantKind::Arm)
+    {
+        let fig = joints_figure(title, results);
+        save_figure(
+            &fig,
+            &staging.path("joints.png"),
+            &staging.path("joints.svg"),
+        )?;
+    }
     Ok(())
 }
 
@@ -167,6 +197,7 @@ struct Summary {
 struct RunSummary {
     name: String,
     controller: &'static str,
+    policy: Option<&'static str>,
     duty: Option<f64>,
     /// J = ½∫(x − x_r)² dt (m² s); null if the run did not finish.
     cost: Option<f64>,
@@ -178,20 +209,28 @@ struct RunSummary {
     samples: usize,
 }
 
+/// `(controller, policy, fixed duty)` of a spec, as the summary names them.
+pub fn spec_names(spec: &ControllerSpec) -> (&'static str, Option<&'static str>, Option<f64>) {
+    match spec {
+        ControllerSpec::Impedance => ("impedance", None, None),
+        ControllerSpec::Admittance => ("admittance", None, None),
+        ControllerSpec::Hybrid(Policy::Fixed(d)) => ("hybrid", Some("fixed"), Some(d.0)),
+        ControllerSpec::Hybrid(Policy::Map(_)) => ("hybrid", Some("map"), None),
+        ControllerSpec::Hybrid(Policy::Neural(_)) => ("hybrid", Some("neural"), None),
+    }
+}
+
 impl Summary {
     fn new(source: &Path, title: &str, results: &[RunResult]) -> Self {
         let runs = results
             .iter()
             .map(|r| {
-                let (controller, duty) = match r.controller {
-                    ControllerKind::Impedance => ("impedance", None),
-                    ControllerKind::Admittance => ("admittance", None),
-                    ControllerKind::Hybrid { duty } => ("hybrid", Some(duty)),
-                };
+                let (controller, policy, duty) = spec_names(&r.controller);
                 let o = &r.outcome;
                 RunSummary {
                     name: r.name.clone(),
                     controller,
+                    policy,
                     duty,
                     cost: o.cost,
                     stable: o.stable(),
@@ -215,47 +254,65 @@ impl Summary {
     }
 }
 
-/// The error response `x − x_r` of every run (thesis figs 2.9–2.11), with positions below.
-pub fn error_figure(title: &str, results: &[RunResult]) -> Figure {
-    let stable_max = results
+/// The largest |error| of the stable runs, widened: unstable runs are drawn only inside it.
+fn stable_limit(results: &[RunResult]) -> f64 {
+    let m = results
         .iter()
         .filter(|r| r.outcome.stable())
         .flat_map(|r| r.trace.column("error"))
         .fold(0.0f64, |m, v| m.max(v.abs()));
-    let limit = if stable_max > 0.0 {
-        1.15 * stable_max
+    if m > 0.0 { 1.15 * m } else { f64::INFINITY }
+}
+
+/// The label of a run in a legend.
+fn legend(r: &RunResult) -> String {
+    if r.outcome.stable() {
+        r.name.clone()
     } else {
-        f64::INFINITY
-    };
-    let mut err = Panel {
-        y_label: "x − x_r (m)".into(),
-        ..Panel::default()
-    };
-    let mut pos = Panel {
-        y_label: "x (m)".into(),
+        format!("{} (unstable)", r.name)
+    }
+}
+
+/// One panel with column `name` (times `scale`) of every run that has it; an unstable run is cut
+/// where its error leaves `limit`.
+fn per_run_panel(
+    results: &[RunResult],
+    name: &str,
+    y_label: &str,
+    scale: f64,
+    limit: f64,
+) -> Panel {
+    let mut panel = Panel {
+        y_label: y_label.into(),
         ..Panel::default()
     };
     for r in results {
-        let t = r.trace.column("t");
+        let y = r.trace.column(name);
+        if y.is_empty() {
+            continue;
+        }
         let e = r.trace.column("error");
-        // An unstable run is drawn until it leaves the stable runs' range.
         let n = if r.outcome.stable() {
-            e.len()
+            y.len()
         } else {
-            e.iter().position(|v| v.abs() > limit).unwrap_or(e.len())
+            e.iter().position(|v| v.abs() > limit).unwrap_or(y.len())
         };
-        let label = match r.outcome.stable() {
-            true => r.name.clone(),
-            false => format!("{} (unstable)", r.name),
-        };
-        err.series
-            .push(Series::new(label.clone(), t[..n].to_vec(), e[..n].to_vec()));
-        pos.series.push(Series::new(
-            label,
+        let t = r.trace.column("t");
+        panel.series.push(Series::new(
+            legend(r),
             t[..n].to_vec(),
-            r.trace.column("x")[..n].to_vec(),
+            y[..n].iter().map(|v| v * scale).collect(),
         ));
     }
+    panel
+}
+
+/// The error response `x − x_r` of every run (thesis figs 2.9–2.11, 3.2–3.4), positions below, the
+/// arm's tangential error and any time-varying duty.
+pub fn error_figure(title: &str, results: &[RunResult]) -> Figure {
+    let limit = stable_limit(results);
+    let err = per_run_panel(results, "error", "x − x_r (m)", 1.0, limit);
+    let mut pos = per_run_panel(results, "x", "x (m)", 1.0, limit);
     if let Some(first) = results.first() {
         let mut reference = Series::new(
             "reference x_r",
@@ -265,10 +322,36 @@ pub fn error_figure(title: &str, results: &[RunResult]) -> Figure {
         reference.dashed = true;
         pos.series.push(reference);
     }
+    let mut panels = vec![err, pos];
+    let tangential = per_run_panel(results, "tangential_error", "t̂·(p − p_0) (m)", 1.0, limit);
+    if !tangential.series.is_empty() {
+        panels.push(tangential);
+    }
+    let varies = |y: &[f64]| y.windows(2).any(|w| (w[0] - w[1]).abs() > 1e-12);
+    let mut duty = per_run_panel(results, "duty", "duty n", 1.0, f64::INFINITY);
+    duty.series.retain(|s| varies(&s.y));
+    if !duty.series.is_empty() {
+        duty.y_range = Some((-0.05, 1.05));
+        panels.push(duty);
+    }
     Figure {
         title: title.to_string(),
         x_label: "t (s)".into(),
-        panels: vec![err, pos],
+        panels,
+        size: None,
+    }
+}
+
+/// The arm's joint angles in degrees (thesis fig 6.9).
+pub fn joints_figure(title: &str, results: &[RunResult]) -> Figure {
+    let deg = 180.0 / std::f64::consts::PI;
+    Figure {
+        title: format!("{title} — joint angles"),
+        x_label: "t (s)".into(),
+        panels: vec![
+            per_run_panel(results, "q1", "q1 (deg)", deg, f64::INFINITY),
+            per_run_panel(results, "q2", "q2 (deg)", deg, f64::INFINITY),
+        ],
         size: None,
     }
 }
@@ -276,8 +359,8 @@ pub fn error_figure(title: &str, results: &[RunResult]) -> Figure {
 fn print_table(title: &str, results: &[RunResult]) {
     println!("{title}");
     println!(
-        "  {:<28} {:>14} {:>8} {:>14}",
-        "run", "J (m² s)", "stable", "max |x−x_r| (m)"
+        "  {:<28} {:>12} {:>8} {:>16}",
+        "run", "J (m^2 s)", "stable", "max |x-x_r| (m)"
     );
     for r in results {
         let cost = r
@@ -286,7 +369,7 @@ fn print_table(title: &str, results: &[RunResult]) {
             .map_or_else(|| "—".to_string(), |c| format!("{c:.4e}"));
         let stable = if r.outcome.stable() { "yes" } else { "NO" };
         println!(
-            "  {:<28} {:>14} {:>8} {:>14.4e}",
+            "  {:<28} {:>12} {:>8} {:>16.4e}",
             r.name, cost, stable, r.outcome.max_abs_error
         );
         if let Some(f) = r.outcome.fault {

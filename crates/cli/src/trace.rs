@@ -75,3 +75,76 @@ impl Observer<MassPlant> for MassRecorder {
         ]);
     }
 }
+
+/// Columns of an arm trace: the normal displacement `x` and its reference, the tangential error
+/// `t̂·(p − p_0)`, joints (rad, rad/s), end effector (m), torques (N m), forces (N, base frame).
+pub const ARM_COLUMNS: [&str; 20] = [
+    "t",
+    "x",
+    "x_ref",
+    "error",
+    "x_cmd",
+    "tangential_error",
+    "q1",
+    "q2",
+    "q1_dot",
+    "q2_dot",
+    "px",
+    "py",
+    "tau1",
+    "tau2",
+    "force_x",
+    "force_y",
+    "force_measured_x",
+    "force_measured_y",
+    "duty",
+    "phase",
+];
+
+/// Records an arm run.
+pub struct ArmRecorder {
+    pub trace: Trace,
+    plant: impadm::arm::ArmPlant,
+}
+
+impl ArmRecorder {
+    pub fn new(setup: &impadm::arm::ArmSetup) -> Self {
+        let trace = Trace {
+            names: ARM_COLUMNS.to_vec(),
+            rows: Vec::with_capacity(setup.sim.samples + 1),
+        };
+        Self {
+            trace,
+            plant: setup.plant(),
+        }
+    }
+}
+
+impl Observer<impadm::arm::ArmPlant> for ArmRecorder {
+    fn sample(&mut self, s: &Sample<'_, impadm::arm::ArmPlant>) {
+        let x = s.state;
+        let p = self.plant.position(x);
+        self.trace.rows.push(vec![
+            s.t,
+            s.position,
+            s.reference,
+            s.position - s.reference,
+            s.command_position,
+            self.plant.tangential_position(x),
+            x[0],
+            x[1],
+            x[2],
+            x[3],
+            p[0],
+            p[1],
+            s.effort[0],
+            s.effort[1],
+            s.force[0],
+            s.force[1],
+            s.measured[0],
+            s.measured[1],
+            s.duty,
+            phase_code(s.phase),
+        ]);
+    }
+}

@@ -33,7 +33,8 @@ pub(crate) const PALETTE: [RGBColor; 12] = [
 /// A tick label that stays short over any range: plain for ordinary magnitudes, scientific for
 /// very small or large ones.
 pub(crate) fn tick(v: f64, span: f64) -> String {
-    if v == 0.0 {
+    // Zero, and rounding residue next to it (a tick at 2e-19 on a 1e-3 span), print as 0.
+    if v == 0.0 || v.abs() < 1e-9 * span.abs() {
         return "0".into();
     }
     let mag = v.abs().max(span.abs());

@@ -48,6 +48,12 @@ pub struct RunDoc {
     /// The 1-DOF plant.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<MassDoc>,
+    /// The 2-link arm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arm: Option<ArmDoc>,
+    /// The arm controllers' model, as scale factors of the true arm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ArmModelDoc>,
     /// The desired impedance along the controlled direction.
     #[serde(default)]
     pub target: TargetDoc,
@@ -98,6 +104,67 @@ pub struct MassDoc {
     pub coulomb: Option<f64>,
 }
 
+/// `[arm]`: the 2-link arm's true parameters (thesis §3.3).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmDoc {
+    /// `M_1`, point mass at the elbow (kg). Default 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point_mass_1: Option<f64>,
+    /// `M_2`, point mass at the end effector (kg). Default 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point_mass_2: Option<f64>,
+    /// `m_1`, link 1 mass (kg). Default 0.8.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link_mass_1: Option<f64>,
+    /// `m_2`, link 2 mass (kg). Default 0.8.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link_mass_2: Option<f64>,
+    /// `l_1` (m). Default 0.7.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link_length_1: Option<f64>,
+    /// `l_2` (m). Default 0.5.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link_length_2: Option<f64>,
+    /// `J_1`, motor inertia of joint 1 (kg m²). Default 0.001.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor_inertia_1: Option<f64>,
+    /// `J_2`, motor inertia of joint 2 (kg m²). Default 0.001.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor_inertia_2: Option<f64>,
+    /// `g`, along −y (m/s²). Default 9.81.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<f64>,
+    /// `c_v`, joint viscous friction (N m s/rad). Default 4.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub viscous: Option<f64>,
+    /// `τ_c`, joint Coulomb friction (N m). Default 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coulomb: Option<f64>,
+    /// `q_1(0)` (degrees). Default 90.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_angle_1_deg: Option<f64>,
+    /// `q_2(0)` (degrees, elbow branch < 0). Default −120.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_angle_2_deg: Option<f64>,
+}
+
+/// `[model]` (arm): the controllers' (and the drive's compensation) parameters as multiples of
+/// the true arm's: `M̂ = s_M M`, `m̂ = s_m m`, `Ĵ = s_J J`.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmModelDoc {
+    /// `s_M`. Default 0.8.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point_mass_scale: Option<f64>,
+    /// `s_m`. Default 0.9.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link_mass_scale: Option<f64>,
+    /// `s_J`. Default 0.8.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor_inertia_scale: Option<f64>,
+}
+
 /// `[target]`: the desired impedance `M_d ë + D_d ė + K_d e = F_ext` (eq 2.2).
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -138,6 +205,18 @@ pub enum ControllerKindDoc {
     Hybrid,
 }
 
+/// The hybrid's duty policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PolicyDoc {
+    /// A fixed `n` (`duty`).
+    Fixed,
+    /// `n(k_e)` looked up in a map file (`map`) for the known environment stiffness.
+    Map,
+    /// The neural network of a weights file (`weights`).
+    Neural,
+}
+
 /// `[controller]`.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -145,9 +224,18 @@ pub struct ControllerDoc {
     /// `"impedance"`, `"admittance"` or `"hybrid"` (default).
     #[serde(default)]
     pub kind: ControllerKindDoc,
+    /// The hybrid's policy; inferred from which of `duty`, `map`, `weights` is given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub policy: Option<PolicyDoc>,
     /// The fixed duty cycle `n ∈ [0, 1]` of the hybrid.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub duty: Option<f64>,
+    /// Map file (CSV with `stiffness` and `duty` columns), relative to the scenario file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map: Option<String>,
+    /// Weights file (JSON), relative to the scenario file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub weights: Option<String>,
     /// `δ`, the switching period (s); a whole multiple of the sample period. Default 0.02.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub period: Option<f64>,
@@ -160,6 +248,9 @@ pub struct EnvironmentDoc {
     /// `k_e(t)`: a number (N/m) or a profile table.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<StiffnessDoc>,
+    /// α, the arm's wall inclination (degrees): normal `(cos α, −sin α)`. Default 45.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angle_deg: Option<f64>,
 }
 
 /// A stiffness: a constant (a number) or a profile (a table with `kind`).

@@ -24,6 +24,13 @@ pub enum ScenarioError {
         /// The failed check.
         error: ParamError,
     },
+    /// A file could not be read.
+    File {
+        /// The file.
+        path: String,
+        /// Why.
+        message: String,
+    },
     /// A `--set` argument is malformed.
     Override {
         /// The argument as given.
@@ -64,6 +71,7 @@ impl fmt::Display for ScenarioError {
             }
             ScenarioError::Invalid { run, error } => write!(f, "{}{error}", run_prefix(run)),
             ScenarioError::Override { arg, message } => write!(f, "--set {arg}: {message}"),
+            ScenarioError::File { path, message } => write!(f, "cannot read {path}: {message}"),
         }
     }
 }

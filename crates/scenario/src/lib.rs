@@ -23,12 +23,14 @@ mod doc;
 mod error;
 mod load;
 mod overrides;
+mod resolve;
 pub mod weights;
 
 pub use doc::{
-    CommandDoc, ControllerDoc, ControllerKindDoc, EnvironmentDoc, MassDoc, PlantKind, RunDoc,
-    SensorDoc, ServoDoc, StiffnessDoc, StiffnessProfileDoc, TargetDoc, TimingDoc,
+    ArmDoc, ArmModelDoc, CommandDoc, ControllerDoc, ControllerKindDoc, EnvironmentDoc, MassDoc,
+    PlantKind, PolicyDoc, RunDoc, SensorDoc, ServoDoc, StiffnessDoc, StiffnessProfileDoc,
+    TargetDoc, TimingDoc,
 };
 pub use error::ScenarioError;
-pub use load::{Run, Scenario, Setup, load_str};
+pub use load::{Run, Scenario, Setup, load_file, load_str, load_str_at};
 pub use overrides::Override;

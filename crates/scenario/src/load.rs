@@ -3,13 +3,12 @@
 use crate::doc::*;
 use crate::error::ScenarioError;
 use crate::overrides::Override;
-use impadm::control::ControllerKind;
-use impadm::mass::{MassParams, MassSetup, ServoGains};
-use impadm::profile::{CommandProfile, Stiffness};
-use impadm::sensor::SensorParams;
-use impadm::sim::SimConfig;
-use impadm::target::TargetImpedance;
-use impadm::{ParamError, Timing};
+use crate::resolve::{Failure, resolve_arm, resolve_mass};
+use impadm::ParamError;
+use impadm::arm::ArmSetup;
+use impadm::control::ControllerSpec;
+use impadm::mass::MassSetup;
+use std::path::Path;
 use toml::{Table, Value};
 
 /// A loaded scenario: its runs, fully resolved.
@@ -31,24 +30,47 @@ pub struct Run {
     /// The plant, environment, command and clocks.
     pub setup: Setup,
     /// The controller.
-    pub controller: ControllerKind,
+    pub controller: ControllerSpec,
     /// The run's document with every default filled in.
     pub resolved: RunDoc,
 }
 
 /// A run's physical setup.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one per run, never in a hot loop
 pub enum Setup {
     /// The 1-DOF mass.
     Mass(MassSetup),
+    /// The 2-link arm.
+    Arm(ArmSetup),
 }
 
-/// Loads a scenario from TOML text, with command-line overrides.
+/// Loads a scenario file; files it names (maps, weights) are relative to its folder.
+pub fn load_file(path: &Path, overrides: &[Override]) -> Result<Scenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::File {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    load_str_at(&text, overrides, base)
+}
+
+/// Loads a scenario from TOML text, with command-line overrides; files it names are relative to
+/// the current folder.
 pub fn load_str(text: &str, overrides: &[Override]) -> Result<Scenario, ScenarioError> {
-    let mut base: Table = text
+    load_str_at(text, overrides, Path::new("."))
+}
+
+/// Loads a scenario from TOML text; files it names are relative to `base`.
+pub fn load_str_at(
+    text: &str,
+    overrides: &[Override],
+    base: &Path,
+) -> Result<Scenario, ScenarioError> {
+    let mut doc: Table = text
         .parse()
         .map_err(|e: toml::de::Error| ScenarioError::Syntax(e.to_string()))?;
-    let (run_tables, listed) = take_runs(&mut base)?;
+    let (run_tables, listed) = take_runs(&mut doc)?;
     check_override_targets(overrides, &run_tables)?;
     let mut runs: Vec<Run> = Vec::with_capacity(run_tables.len());
     for (i, rt) in run_tables.iter().enumerate() {
@@ -58,7 +80,7 @@ pub fn load_str(text: &str, overrides: &[Override]) -> Result<Scenario, Scenario
             (None, true) => format!("runs[{i}]"),
             (None, false) => String::new(),
         };
-        let mut merged = base.clone();
+        let mut merged = doc.clone();
         deep_merge(&mut merged, rt);
         for o in overrides
             .iter()
@@ -66,7 +88,7 @@ pub fn load_str(text: &str, overrides: &[Override]) -> Result<Scenario, Scenario
         {
             o.apply(&mut merged)?;
         }
-        let run = resolve(merged, &label)?;
+        let run = resolve(merged, &label, base)?;
         if runs.iter().any(|r| r.name == run.name) {
             return Err(ScenarioError::schema(
                 &label,
@@ -75,6 +97,16 @@ pub fn load_str(text: &str, overrides: &[Override]) -> Result<Scenario, Scenario
             ));
         }
         runs.push(run);
+    }
+    if let Some(r) = runs
+        .iter()
+        .find(|r| r.resolved.plant != runs[0].resolved.plant)
+    {
+        return Err(ScenarioError::schema(
+            &r.name,
+            "plant",
+            "every run of a scenario must use the same plant",
+        ));
     }
     let first = runs.first().map(|r| &r.resolved);
     Ok(Scenario {
@@ -139,7 +171,7 @@ fn deep_merge(base: &mut Table, over: &Table) {
 }
 
 /// Deserialises, checks and completes one run's document.
-fn resolve(mut merged: Table, label: &str) -> Result<Run, ScenarioError> {
+fn resolve(mut merged: Table, label: &str, base: &Path) -> Result<Run, ScenarioError> {
     // `[command]` without `kind` is a step.
     if let Some(Value::Table(c)) = merged.get_mut("command") {
         c.entry("kind")
@@ -155,306 +187,16 @@ fn resolve(mut merged: Table, label: &str) -> Result<Run, ScenarioError> {
         run: label.clone(),
         error,
     };
-    match doc.plant {
-        PlantKind::Mass => resolve_mass(doc).map_err(invalid),
-        PlantKind::Arm => Err(ScenarioError::schema(
-            &label,
-            "plant",
-            "\"arm\" is not available in this build",
-        )),
-    }
-}
-
-fn missing(field: &str, requirement: &str) -> ParamError {
-    ParamError {
-        field: field.into(),
-        value: "(not given)".into(),
-        requirement: requirement.into(),
-    }
-}
-
-/// The controller named by `[controller]`.
-fn controller_kind(c: &ControllerDoc) -> Result<ControllerKind, ParamError> {
-    Ok(match c.kind {
-        ControllerKindDoc::Impedance => ControllerKind::Impedance,
-        ControllerKindDoc::Admittance => ControllerKind::Admittance,
-        ControllerKindDoc::Hybrid => {
-            let duty = c.duty.ok_or_else(|| {
-                missing(
-                    "controller.duty",
-                    "is required when controller.kind = \"hybrid\"",
-                )
-            })?;
-            if !(0.0..=1.0).contains(&duty) {
-                return Err(ParamError::new(
-                    "controller.duty",
-                    duty,
-                    "must lie in [0, 1]",
-                ));
-            }
-            ControllerKind::Hybrid { duty }
-        }
-    })
-}
-
-/// The clocks and sensor shared by every plant.
-fn sim_config(doc: &RunDoc) -> Result<SimConfig, ParamError> {
-    let sample_period = doc.timing.sample_period.unwrap_or(1e-3);
-    let substeps = doc.timing.substeps.unwrap_or(10);
-    let period = doc.controller.period.unwrap_or(0.02);
-    let timing = Timing::new(sample_period, substeps, period).map_err(|e| {
-        let section = if e.field == "switching_period" {
-            "controller.period"
-        } else {
-            ""
-        };
-        if section.is_empty() {
-            e.within("timing")
-        } else {
-            ParamError {
-                field: section.into(),
-                ..e
-            }
-        }
-    })?;
-    let duration = doc.duration.unwrap_or(1.0);
-    let samples = timing.samples_in(duration)?;
-    let cfg = SimConfig {
-        timing,
-        samples,
-        sensor: SensorParams {
-            delay: doc.sensor.delay.unwrap_or(SensorParams::NOMINAL.delay),
-            noise: doc.sensor.noise.unwrap_or(SensorParams::NOMINAL.noise),
-        },
-        seed: doc.seed.unwrap_or(0),
-        stream: 0,
-        divergence_bound: doc.divergence_bound.unwrap_or(10.0),
+    let run = match doc.plant {
+        PlantKind::Mass => resolve_mass(doc, base),
+        PlantKind::Arm => resolve_arm(doc, base),
     };
-    Ok(cfg)
-}
-
-fn stiffness(doc: &EnvironmentDoc) -> Result<Stiffness, ParamError> {
-    let s = doc.stiffness.as_ref().ok_or_else(|| {
-        missing(
-            "environment.stiffness",
-            "is required: a number (N/m) or a profile table",
-        )
-    })?;
-    let k = match s {
-        StiffnessDoc::Constant(k) => Stiffness::Constant(*k),
-        StiffnessDoc::Profile(p) => match p.clone() {
-            StiffnessProfileDoc::Constant { value } => Stiffness::Constant(value),
-            StiffnessProfileDoc::Piecewise { times, values } => {
-                Stiffness::Piecewise { times, values }
-            }
-            StiffnessProfileDoc::Exponential {
-                from,
-                to,
-                start,
-                tau,
-            } => Stiffness::Exponential {
-                from,
-                to,
-                start,
-                tau,
-            },
-            StiffnessProfileDoc::Ramp {
-                from,
-                to,
-                start,
-                end,
-            } => Stiffness::Ramp {
-                from,
-                to,
-                start,
-                end,
-            },
+    run.map_err(|e| match e {
+        Failure::Param(p) => invalid(p),
+        Failure::File { key, path, message } => ScenarioError::Schema {
+            run: label.clone(),
+            key,
+            message: format!("{path}: {message}"),
         },
-    };
-    k.validate().map_err(|e| {
-        if e.field == "stiffness" {
-            e.within("environment")
-        } else {
-            e.within("environment.stiffness")
-        }
-    })?;
-    Ok(k)
-}
-
-fn command(doc: &CommandDoc) -> CommandProfile {
-    match doc.clone() {
-        CommandDoc::Step { amplitude, start } => CommandProfile::Step {
-            amplitude: amplitude.unwrap_or(0.5),
-            start: start.unwrap_or(0.0),
-        },
-        CommandDoc::Ramp {
-            amplitude,
-            start,
-            rise,
-        } => CommandProfile::Ramp {
-            amplitude,
-            start,
-            rise,
-        },
-        CommandDoc::Triangle {
-            amplitude,
-            start,
-            rise,
-            fall,
-        } => CommandProfile::Triangle {
-            amplitude,
-            start,
-            rise,
-            fall: fall.unwrap_or(rise),
-        },
-        CommandDoc::Trapezoid {
-            amplitude,
-            start,
-            rise,
-            hold,
-            fall,
-        } => CommandProfile::Trapezoid {
-            amplitude,
-            start,
-            rise,
-            hold,
-            fall: fall.unwrap_or(rise),
-        },
-        CommandDoc::Steps { times, values } => CommandProfile::Steps { times, values },
-    }
-}
-
-fn command_doc(c: &CommandProfile) -> CommandDoc {
-    match c.clone() {
-        CommandProfile::Step { amplitude, start } => CommandDoc::Step {
-            amplitude: Some(amplitude),
-            start: Some(start),
-        },
-        CommandProfile::Ramp {
-            amplitude,
-            start,
-            rise,
-        } => CommandDoc::Ramp {
-            amplitude,
-            start,
-            rise,
-        },
-        CommandProfile::Triangle {
-            amplitude,
-            start,
-            rise,
-            fall,
-        } => CommandDoc::Triangle {
-            amplitude,
-            start,
-            rise,
-            fall: Some(fall),
-        },
-        CommandProfile::Trapezoid {
-            amplitude,
-            start,
-            rise,
-            hold,
-            fall,
-        } => CommandDoc::Trapezoid {
-            amplitude,
-            start,
-            rise,
-            hold,
-            fall: Some(fall),
-        },
-        CommandProfile::Steps { times, values } => CommandDoc::Steps { times, values },
-    }
-}
-
-fn resolve_mass(doc: RunDoc) -> Result<Run, ParamError> {
-    let controller = controller_kind(&doc.controller)?;
-    let sim = sim_config(&doc)?;
-    let m = doc.mass.clone().unwrap_or_default();
-    let plant = MassParams {
-        mass: m.mass.unwrap_or(MassParams::NOMINAL.mass),
-        viscous: m.viscous.unwrap_or(MassParams::NOMINAL.viscous),
-        coulomb: m.coulomb.unwrap_or(MassParams::NOMINAL.coulomb),
-    };
-    let inertia = doc.target.inertia.unwrap_or(0.8);
-    let kd = doc.target.stiffness.unwrap_or(100.0);
-    let target = TargetImpedance {
-        inertia,
-        stiffness: kd,
-        damping: doc
-            .target
-            .damping
-            .unwrap_or_else(|| TargetImpedance::with_damping_ratio(inertia, kd, 0.7).damping),
-    };
-    let kp = doc.servo.kp.unwrap_or(1e6);
-    let servo = ServoGains {
-        kp,
-        kv: doc
-            .servo
-            .kv
-            .unwrap_or_else(|| ServoGains::with_damping_ratio(kp, plant.mass, 0.7).kv),
-    };
-    let setup = MassSetup {
-        plant,
-        model_mass: m.model_mass.unwrap_or(0.8),
-        target,
-        servo,
-        stiffness: stiffness(&doc.environment)?,
-        command: command(&doc.command),
-        sim,
-    };
-    setup.validate()?;
-    let resolved = RunDoc {
-        title: doc.title.clone(),
-        description: doc.description.clone(),
-        name: None,
-        plant: PlantKind::Mass,
-        duration: Some(sim.samples as f64 * sim.timing.sample_period),
-        seed: Some(sim.seed),
-        divergence_bound: Some(sim.divergence_bound),
-        timing: TimingDoc {
-            sample_period: Some(sim.timing.sample_period),
-            substeps: Some(sim.timing.substeps),
-        },
-        mass: Some(MassDoc {
-            mass: Some(plant.mass),
-            model_mass: Some(setup.model_mass),
-            viscous: Some(plant.viscous),
-            coulomb: Some(plant.coulomb),
-        }),
-        target: TargetDoc {
-            inertia: Some(target.inertia),
-            stiffness: Some(target.stiffness),
-            damping: Some(target.damping),
-        },
-        servo: ServoDoc {
-            kp: Some(servo.kp),
-            kv: Some(servo.kv),
-        },
-        controller: ControllerDoc {
-            kind: doc.controller.kind,
-            duty: match controller {
-                ControllerKind::Hybrid { duty } => Some(duty),
-                _ => None,
-            },
-            period: Some(sim.timing.switching_period()),
-        },
-        environment: doc.environment.clone(),
-        command: command_doc(&setup.command),
-        sensor: SensorDoc {
-            delay: Some(sim.sensor.delay),
-            noise: Some(sim.sensor.noise),
-        },
-    };
-    let name = doc.name.clone().unwrap_or_else(|| controller.label());
-    let resolved = RunDoc {
-        name: Some(name.clone()),
-        ..resolved
-    };
-    Ok(Run {
-        name,
-        setup: Setup::Mass(setup),
-        controller,
-        resolved,
     })
 }

@@ -35,7 +35,9 @@ fn fails_naming(sets: &[&str], needles: &[&str]) {
 fn the_five_line_scenario_loads_with_nominal_defaults() {
     let s = load_with(&[]).unwrap();
     assert_eq!(s.runs.len(), 1);
-    let impadm_scenario::Setup::Mass(m) = &s.runs[0].setup;
+    let impadm_scenario::Setup::Mass(m) = &s.runs[0].setup else {
+        panic!("not a mass")
+    };
     assert_eq!(m, &{
         let mut n = impadm::mass::MassSetup::nominal(1300.0);
         n.sim.seed = 0;
@@ -158,11 +160,11 @@ fn runs_override_the_base_and_overrides_win() {
     assert_eq!(s.runs.len(), 2);
     assert_eq!(
         s.runs[0].controller,
-        impadm::control::ControllerKind::Impedance
+        impadm::control::ControllerKind::Impedance.into()
     );
     assert_eq!(
         s.runs[1].controller,
-        impadm::control::ControllerKind::Hybrid { duty: 0.3 }
+        impadm::control::ControllerKind::Hybrid { duty: 0.3 }.into()
     );
     let s = load_str(
         &text,
@@ -170,7 +172,10 @@ fn runs_override_the_base_and_overrides_win() {
     )
     .unwrap();
     let (impadm_scenario::Setup::Mass(a), impadm_scenario::Setup::Mass(b)) =
-        (&s.runs[0].setup, &s.runs[1].setup);
+        (&s.runs[0].setup, &s.runs[1].setup)
+    else {
+        panic!("not mass runs")
+    };
     assert_eq!(a.stiffness.constant(), Some(10.0));
     assert_eq!(b.stiffness.constant(), Some(1300.0));
     let e = load_str(&text, &[Override::parse("runs.nope.seed=1").unwrap()]).unwrap_err();

@@ -1,0 +1,583 @@
+//! From a run's document to the core's setups: defaults per plant, checks, and the resolved
+//! document that names every value used.
+
+use crate::doc::*;
+use crate::weights::{WeightsFile, parse_map_csv};
+use impadm::ParamError;
+use impadm::Timing;
+use impadm::arm::{ArmParams, ArmServo, ArmSetup, ArmTarget, JointFriction};
+use impadm::control::ControllerSpec;
+use impadm::error::finite;
+use impadm::mass::{MassParams, MassSetup, ServoGains};
+use impadm::policy::{FixedDuty, MapPolicy, Policy};
+use impadm::profile::{CommandProfile, Stiffness};
+use impadm::sensor::SensorParams;
+use impadm::sim::SimConfig;
+use impadm::target::TargetImpedance;
+use nalgebra::Vector2;
+use std::path::Path;
+
+use crate::load::{Run, Setup};
+
+/// Why a run's document could not be resolved.
+pub(crate) enum Failure {
+    /// A value fails its requirement.
+    Param(ParamError),
+    /// A file the document names could not be used.
+    File {
+        key: String,
+        path: String,
+        message: String,
+    },
+}
+
+impl From<ParamError> for Failure {
+    fn from(e: ParamError) -> Self {
+        Failure::Param(e)
+    }
+}
+
+fn missing(field: &str, requirement: &str) -> ParamError {
+    ParamError {
+        field: field.into(),
+        value: "(not given)".into(),
+        requirement: requirement.into(),
+    }
+}
+
+fn not_for(section: &str, plant: &str, hint: &str) -> ParamError {
+    ParamError {
+        field: section.into(),
+        value: "(given)".into(),
+        requirement: format!("does not apply to plant = \"{plant}\"{hint}"),
+    }
+}
+
+/// The clocks and sensor shared by every plant.
+fn sim_config(doc: &RunDoc, default_bound: f64) -> Result<SimConfig, ParamError> {
+    let sample_period = doc.timing.sample_period.unwrap_or(1e-3);
+    let substeps = doc.timing.substeps.unwrap_or(10);
+    let period = doc.controller.period.unwrap_or(0.02);
+    let timing = Timing::new(sample_period, substeps, period).map_err(|e| {
+        if e.field == "switching_period" {
+            ParamError {
+                field: "controller.period".into(),
+                ..e
+            }
+        } else {
+            e.within("timing")
+        }
+    })?;
+    let duration = doc.duration.unwrap_or(1.0);
+    let samples = timing.samples_in(duration)?;
+    Ok(SimConfig {
+        timing,
+        samples,
+        sensor: SensorParams {
+            delay: doc.sensor.delay.unwrap_or(SensorParams::NOMINAL.delay),
+            noise: doc.sensor.noise.unwrap_or(SensorParams::NOMINAL.noise),
+        },
+        seed: doc.seed.unwrap_or(0),
+        stream: 0,
+        divergence_bound: doc.divergence_bound.unwrap_or(default_bound),
+    })
+}
+
+fn stiffness(doc: &EnvironmentDoc) -> Result<Stiffness, ParamError> {
+    let s = doc.stiffness.as_ref().ok_or_else(|| {
+        missing(
+            "environment.stiffness",
+            "is required: a number (N/m) or a profile table",
+        )
+    })?;
+    let k = match s {
+        StiffnessDoc::Constant(k) => Stiffness::Constant(*k),
+        StiffnessDoc::Profile(p) => match p.clone() {
+            StiffnessProfileDoc::Constant { value } => Stiffness::Constant(value),
+            StiffnessProfileDoc::Piecewise { times, values } => {
+                Stiffness::Piecewise { times, values }
+            }
+            StiffnessProfileDoc::Exponential {
+                from,
+                to,
+                start,
+                tau,
+            } => Stiffness::Exponential {
+                from,
+                to,
+                start,
+                tau,
+            },
+            StiffnessProfileDoc::Ramp {
+                from,
+                to,
+                start,
+                end,
+            } => Stiffness::Ramp {
+                from,
+                to,
+                start,
+                end,
+            },
+        },
+    };
+    k.validate().map_err(|e| {
+        if e.field == "stiffness" {
+            e.within("environment")
+        } else {
+            e.within("environment.stiffness")
+        }
+    })?;
+    Ok(k)
+}
+
+fn command(doc: &CommandDoc) -> CommandProfile {
+    match doc.clone() {
+        CommandDoc::Step { amplitude, start } => CommandProfile::Step {
+            amplitude: amplitude.unwrap_or(0.5),
+            start: start.unwrap_or(0.0),
+        },
+        CommandDoc::Ramp {
+            amplitude,
+            start,
+            rise,
+        } => CommandProfile::Ramp {
+            amplitude,
+            start,
+            rise,
+        },
+        CommandDoc::Triangle {
+            amplitude,
+            start,
+            rise,
+            fall,
+        } => CommandProfile::Triangle {
+            amplitude,
+            start,
+            rise,
+            fall: fall.unwrap_or(rise),
+        },
+        CommandDoc::Trapezoid {
+            amplitude,
+            start,
+            rise,
+            hold,
+            fall,
+        } => CommandProfile::Trapezoid {
+            amplitude,
+            start,
+            rise,
+            hold,
+            fall: fall.unwrap_or(rise),
+        },
+        CommandDoc::Steps { times, values } => CommandProfile::Steps { times, values },
+    }
+}
+
+fn command_doc(c: &CommandProfile) -> CommandDoc {
+    match c.clone() {
+        CommandProfile::Step { amplitude, start } => CommandDoc::Step {
+            amplitude: Some(amplitude),
+            start: Some(start),
+        },
+        CommandProfile::Ramp {
+            amplitude,
+            start,
+            rise,
+        } => CommandDoc::Ramp {
+            amplitude,
+            start,
+            rise,
+        },
+        CommandProfile::Triangle {
+            amplitude,
+            start,
+            rise,
+            fall,
+        } => CommandDoc::Triangle {
+            amplitude,
+            start,
+            rise,
+            fall: Some(fall),
+        },
+        CommandProfile::Trapezoid {
+            amplitude,
+            start,
+            rise,
+            hold,
+            fall,
+        } => CommandDoc::Trapezoid {
+            amplitude,
+            start,
+            rise,
+            hold,
+            fall: Some(fall),
+        },
+        CommandProfile::Steps { times, values } => CommandDoc::Steps { times, values },
+    }
+}
+
+fn target(doc: &TargetDoc, default_inertia: f64) -> TargetImpedance {
+    let inertia = doc.inertia.unwrap_or(default_inertia);
+    let kd = doc.stiffness.unwrap_or(100.0);
+    TargetImpedance {
+        inertia,
+        stiffness: kd,
+        damping: doc
+            .damping
+            .unwrap_or_else(|| TargetImpedance::with_damping_ratio(inertia, kd, 0.7).damping),
+    }
+}
+
+fn target_doc(t: &TargetImpedance) -> TargetDoc {
+    TargetDoc {
+        inertia: Some(t.inertia),
+        stiffness: Some(t.stiffness),
+        damping: Some(t.damping),
+    }
+}
+
+fn read_file(key: &str, name: &str, base: &Path) -> Result<(String, String), Failure> {
+    let path = base.join(name);
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(&path).map_err(|e| Failure::File {
+        key: key.into(),
+        path: shown.clone(),
+        message: format!("cannot read: {e}"),
+    })?;
+    let abs = std::fs::canonicalize(&path).map_or(shown, |p| p.display().to_string());
+    Ok((text, abs))
+}
+
+/// The controller named by `[controller]`, and its resolved document.
+fn controller(
+    c: &ControllerDoc,
+    plant: PlantKind,
+    base: &Path,
+    known: &Stiffness,
+) -> Result<(ControllerSpec, ControllerDoc), Failure> {
+    let mut out = ControllerDoc {
+        kind: c.kind,
+        period: c.period,
+        ..ControllerDoc::default()
+    };
+    let spec = match c.kind {
+        ControllerKindDoc::Impedance => ControllerSpec::Impedance,
+        ControllerKindDoc::Admittance => ControllerSpec::Admittance,
+        ControllerKindDoc::Hybrid => {
+            let policy = match c.policy {
+                Some(p) => p,
+                None => match (c.duty.is_some(), c.map.is_some(), c.weights.is_some()) {
+                    (_, false, true) if c.duty.is_none() => PolicyDoc::Neural,
+                    (false, true, false) => PolicyDoc::Map,
+                    (true, false, false) => PolicyDoc::Fixed,
+                    (false, false, false) => {
+                        return Err(missing(
+                            "controller.duty",
+                            "is required when controller.kind = \"hybrid\" (or give controller.map or controller.weights)",
+                        )
+                        .into());
+                    }
+                    _ => {
+                        return Err(ParamError {
+                            field: "controller".into(),
+                            value: "(several of duty, map, weights)".into(),
+                            requirement: "give one of them, or choose with controller.policy"
+                                .into(),
+                        }
+                        .into());
+                    }
+                },
+            };
+            out.policy = Some(policy);
+            match policy {
+                PolicyDoc::Fixed => {
+                    let duty = c.duty.ok_or_else(|| {
+                        missing(
+                            "controller.duty",
+                            "is required when controller.policy = \"fixed\"",
+                        )
+                    })?;
+                    if !(0.0..=1.0).contains(&duty) {
+                        return Err(
+                            ParamError::new("controller.duty", duty, "must lie in [0, 1]").into(),
+                        );
+                    }
+                    out.duty = Some(duty);
+                    ControllerSpec::Hybrid(Policy::Fixed(FixedDuty(duty)))
+                }
+                PolicyDoc::Map => {
+                    let name = c.map.as_deref().ok_or_else(|| {
+                        missing(
+                            "controller.map",
+                            "is required when controller.policy = \"map\"",
+                        )
+                    })?;
+                    let (text, abs) = read_file("controller.map", name, base)?;
+                    let map = parse_map_csv(&text).map_err(|m| Failure::File {
+                        key: "controller.map".into(),
+                        path: abs.clone(),
+                        message: m,
+                    })?;
+                    out.map = Some(abs);
+                    ControllerSpec::Hybrid(Policy::Map(MapPolicy {
+                        map,
+                        stiffness: known.clone(),
+                    }))
+                }
+                PolicyDoc::Neural => {
+                    let name = c.weights.as_deref().ok_or_else(|| {
+                        missing(
+                            "controller.weights",
+                            "is required when controller.policy = \"neural\"",
+                        )
+                    })?;
+                    let (text, abs) = read_file("controller.weights", name, base)?;
+                    let (_, net) = WeightsFile::parse(&text, plant).map_err(|m| Failure::File {
+                        key: "controller.weights".into(),
+                        path: abs.clone(),
+                        message: m,
+                    })?;
+                    out.weights = Some(abs);
+                    ControllerSpec::Hybrid(Policy::Neural(net))
+                }
+            }
+        }
+    };
+    Ok((spec, out))
+}
+
+/// Fields common to both plants' resolved documents.
+fn resolved_common(
+    doc: &RunDoc,
+    sim: &SimConfig,
+    controller: ControllerDoc,
+    setup_command: &CommandProfile,
+) -> RunDoc {
+    RunDoc {
+        title: doc.title.clone(),
+        description: doc.description.clone(),
+        name: None,
+        plant: doc.plant,
+        duration: Some(sim.samples as f64 * sim.timing.sample_period),
+        seed: Some(sim.seed),
+        divergence_bound: Some(sim.divergence_bound),
+        timing: TimingDoc {
+            sample_period: Some(sim.timing.sample_period),
+            substeps: Some(sim.timing.substeps),
+        },
+        mass: None,
+        arm: None,
+        model: None,
+        target: TargetDoc::default(),
+        servo: ServoDoc::default(),
+        controller: ControllerDoc {
+            period: Some(sim.timing.switching_period()),
+            ..controller
+        },
+        environment: doc.environment.clone(),
+        command: command_doc(setup_command),
+        sensor: SensorDoc {
+            delay: Some(sim.sensor.delay),
+            noise: Some(sim.sensor.noise),
+        },
+    }
+}
+
+fn finish(doc: &RunDoc, setup: Setup, controller: ControllerSpec, resolved: RunDoc) -> Run {
+    let name = doc.name.clone().unwrap_or_else(|| controller.label());
+    Run {
+        name: name.clone(),
+        setup,
+        controller,
+        resolved: RunDoc {
+            name: Some(name),
+            ..resolved
+        },
+    }
+}
+
+pub(crate) fn resolve_mass(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
+    if doc.arm.is_some() {
+        return Err(not_for("arm", "mass", "").into());
+    }
+    if doc.model.is_some() {
+        return Err(not_for(
+            "model",
+            "mass",
+            "; the mass's model mass is mass.model_mass",
+        )
+        .into());
+    }
+    if doc.environment.angle_deg.is_some() {
+        return Err(not_for("environment.angle_deg", "mass", "").into());
+    }
+    let sim = sim_config(&doc, 10.0)?;
+    let m = doc.mass.clone().unwrap_or_default();
+    let plant = MassParams {
+        mass: m.mass.unwrap_or(MassParams::NOMINAL.mass),
+        viscous: m.viscous.unwrap_or(MassParams::NOMINAL.viscous),
+        coulomb: m.coulomb.unwrap_or(MassParams::NOMINAL.coulomb),
+    };
+    let target = target(&doc.target, 0.8);
+    let kp = doc.servo.kp.unwrap_or(1e6);
+    let servo = ServoGains {
+        kp,
+        kv: doc
+            .servo
+            .kv
+            .unwrap_or_else(|| ServoGains::with_damping_ratio(kp, plant.mass, 0.7).kv),
+    };
+    let stiffness = stiffness(&doc.environment)?;
+    let (spec, controller_doc) = controller(&doc.controller, PlantKind::Mass, base, &stiffness)?;
+    let setup = MassSetup {
+        plant,
+        model_mass: m.model_mass.unwrap_or(0.8),
+        target,
+        servo,
+        stiffness,
+        command: command(&doc.command),
+        sim,
+    };
+    setup.validate()?;
+    let resolved = RunDoc {
+        mass: Some(MassDoc {
+            mass: Some(plant.mass),
+            model_mass: Some(setup.model_mass),
+            viscous: Some(plant.viscous),
+            coulomb: Some(plant.coulomb),
+        }),
+        target: target_doc(&target),
+        servo: ServoDoc {
+            kp: Some(servo.kp),
+            kv: Some(servo.kv),
+        },
+        ..resolved_common(&doc, &sim, controller_doc, &setup.command)
+    };
+    Ok(finish(&doc, Setup::Mass(setup), spec, resolved))
+}
+
+/// Core field names of the arm in radians → the scenario's degree keys.
+fn arm_field(e: ParamError) -> ParamError {
+    let deg = |e: ParamError, field: &str| {
+        let value = e
+            .value
+            .parse::<f64>()
+            .map_or(e.value.clone(), |v| format!("{}", v.to_degrees()));
+        ParamError {
+            field: field.into(),
+            value,
+            ..e
+        }
+    };
+    match e.field.as_str() {
+        "arm.initial_angle_1" => deg(e, "arm.initial_angle_1_deg"),
+        "arm.initial_angle_2" => deg(e, "arm.initial_angle_2_deg"),
+        "environment.angle" => deg(e, "environment.angle_deg"),
+        _ => e,
+    }
+}
+
+pub(crate) fn resolve_arm(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
+    if doc.mass.is_some() {
+        return Err(not_for(
+            "mass",
+            "arm",
+            "; the arm's parameters are in [arm] and [model]",
+        )
+        .into());
+    }
+    let sim = sim_config(&doc, 1.0)?;
+    let a = doc.arm.clone().unwrap_or_default();
+    let n = ArmParams::NOMINAL;
+    let arm = ArmParams {
+        point_mass_1: a.point_mass_1.unwrap_or(n.point_mass_1),
+        point_mass_2: a.point_mass_2.unwrap_or(n.point_mass_2),
+        link_mass_1: a.link_mass_1.unwrap_or(n.link_mass_1),
+        link_mass_2: a.link_mass_2.unwrap_or(n.link_mass_2),
+        link_length_1: a.link_length_1.unwrap_or(n.link_length_1),
+        link_length_2: a.link_length_2.unwrap_or(n.link_length_2),
+        motor_inertia_1: a.motor_inertia_1.unwrap_or(n.motor_inertia_1),
+        motor_inertia_2: a.motor_inertia_2.unwrap_or(n.motor_inertia_2),
+        gravity: a.gravity.unwrap_or(n.gravity),
+    };
+    let friction = JointFriction {
+        viscous: a.viscous.unwrap_or(JointFriction::NOMINAL.viscous),
+        coulomb: a.coulomb.unwrap_or(JointFriction::NOMINAL.coulomb),
+    };
+    let q1 = finite(
+        "arm.initial_angle_1_deg",
+        a.initial_angle_1_deg.unwrap_or(90.0),
+    )?;
+    let q2 = finite(
+        "arm.initial_angle_2_deg",
+        a.initial_angle_2_deg.unwrap_or(-120.0),
+    )?;
+    let angle = finite(
+        "environment.angle_deg",
+        doc.environment.angle_deg.unwrap_or(45.0),
+    )?;
+    let md = doc.model.clone().unwrap_or_default();
+    let scales = (
+        finite("model.point_mass_scale", md.point_mass_scale.unwrap_or(0.8))?,
+        finite("model.link_mass_scale", md.link_mass_scale.unwrap_or(0.9))?,
+        finite(
+            "model.motor_inertia_scale",
+            md.motor_inertia_scale.unwrap_or(0.8),
+        )?,
+    );
+    let target = target(&doc.target, 1.0);
+    let kp = doc.servo.kp.unwrap_or(1e6);
+    let kv = doc.servo.kv.unwrap_or(500.0);
+    let stiffness = stiffness(&doc.environment)?;
+    let (spec, controller_doc) = controller(&doc.controller, PlantKind::Arm, base, &stiffness)?;
+    let setup = ArmSetup {
+        arm,
+        friction,
+        initial: Vector2::new(q1.to_radians(), q2.to_radians()),
+        model: arm.scaled(scales.0, scales.1, scales.2),
+        target: ArmTarget::isotropic(target),
+        servo: ArmServo {
+            kp: Vector2::new(kp, kp),
+            kv: Vector2::new(kv, kv),
+        },
+        wall_angle: angle.to_radians(),
+        stiffness,
+        command: command(&doc.command),
+        sim,
+    };
+    setup.validate().map_err(arm_field)?;
+    let resolved = RunDoc {
+        arm: Some(ArmDoc {
+            point_mass_1: Some(arm.point_mass_1),
+            point_mass_2: Some(arm.point_mass_2),
+            link_mass_1: Some(arm.link_mass_1),
+            link_mass_2: Some(arm.link_mass_2),
+            link_length_1: Some(arm.link_length_1),
+            link_length_2: Some(arm.link_length_2),
+            motor_inertia_1: Some(arm.motor_inertia_1),
+            motor_inertia_2: Some(arm.motor_inertia_2),
+            gravity: Some(arm.gravity),
+            viscous: Some(friction.viscous),
+            coulomb: Some(friction.coulomb),
+            initial_angle_1_deg: Some(q1),
+            initial_angle_2_deg: Some(q2),
+        }),
+        model: Some(ArmModelDoc {
+            point_mass_scale: Some(scales.0),
+            link_mass_scale: Some(scales.1),
+            motor_inertia_scale: Some(scales.2),
+        }),
+        target: target_doc(&target),
+        servo: ServoDoc {
+            kp: Some(kp),
+            kv: Some(kv),
+        },
+        environment: EnvironmentDoc {
+            angle_deg: Some(angle),
+            ..doc.environment.clone()
+        },
+        ..resolved_common(&doc, &sim, controller_doc, &setup.command)
+    };
+    Ok(finish(&doc, Setup::Arm(setup), spec, resolved))
+}
