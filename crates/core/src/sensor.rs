@@ -116,6 +116,42 @@ impl<F: Lin> ForceSensor<F> {
         }
     }
 
+    /// Length of the delay line: the number of plant-step force samples it keeps
+    /// (`⌊T_d/h⌋ + 2`), i.e. the sensor's memory in [`history_into`](Self::history_into).
+    #[inline]
+    pub fn history_len(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Copies the delay line into `out` in chronological order: `out[0]` is the oldest sample,
+    /// `out[len − 1]` the newest (the force at the last plant step). Samples from before
+    /// `t = 0` read as zero, as [`delayed`](Self::delayed) sees them. For the stability analysis,
+    /// which treats the line as part of the closed loop's state.
+    ///
+    /// # Panics
+    /// If `out.len() != self.history_len()`.
+    pub fn history_into(&self, out: &mut [F]) {
+        let n = self.buf.len();
+        assert_eq!(out.len(), n, "history buffer length");
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.back(n - 1 - i);
+        }
+    }
+
+    /// Overwrites the delay line with `hist` in chronological order (oldest first, newest last),
+    /// as if those samples had been pushed; the inverse of
+    /// [`history_into`](Self::history_into). The noise stream is left as it is.
+    ///
+    /// # Panics
+    /// If `hist.len() != self.history_len()`.
+    pub fn set_history(&mut self, hist: &[F]) {
+        let n = self.buf.len();
+        assert_eq!(hist.len(), n, "history buffer length");
+        self.buf.copy_from_slice(hist);
+        self.head = n - 1;
+        self.filled = n;
+    }
+
     /// The measurement at an outer sample: delayed force plus one fresh noise draw per component.
     #[inline]
     pub fn read(&mut self) -> F {
@@ -172,6 +208,34 @@ mod tests {
         }
         // newest is 100 at step 10; 2.5 steps back = step 7.5 -> 75.
         assert!((s.read() - 75.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn history_round_trips_in_chronological_order() {
+        let p = SensorParams {
+            delay: 3e-4,
+            noise: 0.0,
+        };
+        let mut s = ForceSensor::<f64>::new(p, 1e-4, 1, 0, 1.0);
+        assert_eq!(s.history_len(), 5);
+        let mut h = [9.0; 5];
+        s.push(2.0);
+        // Two samples so far: the three older slots are before t = 0.
+        s.history_into(&mut h);
+        assert_eq!(h, [0.0, 0.0, 0.0, 1.0, 2.0]);
+        for j in 3..=7 {
+            s.push(f64::from(j));
+        }
+        s.history_into(&mut h);
+        assert_eq!(h, [3.0, 4.0, 5.0, 6.0, 7.0]);
+        // Writing a history and pushing on gives what pushing that history would.
+        let mut t = ForceSensor::<f64>::new(p, 1e-4, 1, 0, 0.0);
+        t.set_history(&h);
+        t.push(8.0);
+        s.push(8.0);
+        assert_eq!(t.read(), s.read());
+        t.history_into(&mut h);
+        assert_eq!(h, [4.0, 5.0, 6.0, 7.0, 8.0]);
     }
 
     #[test]

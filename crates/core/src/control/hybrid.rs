@@ -67,6 +67,31 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
     pub fn admittance_state(&self) -> Option<&L::Admittance> {
         self.adm.as_ref()
     }
+
+    /// Resumes as if the previous sample was admittance and left the model at `state`: the next
+    /// admittance sample continues from it (no transfer, no start at the plant state); an
+    /// impedance sample drops it (eq 2.16). For analyses that probe the period map.
+    pub fn set_admittance_state(&mut self, state: L::Admittance) {
+        self.adm = Some(state);
+        self.last = Some(Phase::Admittance);
+    }
+
+    /// The impedance command computed at the most recent impedance sample (zero before the
+    /// first); the transfer's backward difference `Ḟ_i` reads it.
+    pub fn last_effort(&self) -> I::Effort {
+        self.last_effort
+    }
+
+    /// Replaces the remembered impedance command (for analyses that probe the period map). Every
+    /// impedance sample overwrites it; only an impedance → admittance switch reads it.
+    pub fn set_last_effort(&mut self, effort: I::Effort) {
+        self.last_effort = effort;
+    }
+
+    /// The index of the next sample within its switching period (`0` at a period boundary).
+    pub fn slot(&self) -> u32 {
+        self.slot
+    }
 }
 
 impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L, I, D> {
