@@ -13,6 +13,8 @@
 //! * [`policy`] — the duty-cycle policies and the quantiser.
 //! * [`sensor`], [`profile`], [`reference`], [`cost`], [`integrate`] — the parts the simulator uses.
 //! * [`sim`] — the one loop that owns time: the two-rate digital loop of SPEC §1.
+//! * [`stability`] — the exact period map of the linear closed loop and its spectral radius
+//!   (thesis §2.6.2, eq 4.6).
 //!
 //! ```
 //! use impadm::mass::{MassSetup, ControllerKind};
@@ -36,6 +38,7 @@ pub mod profile;
 pub mod reference;
 pub mod sensor;
 pub mod sim;
+pub mod stability;
 pub mod target;
 pub mod timing;
 

@@ -1,0 +1,135 @@
+//! Stability over a grid of switching periods, delays, stiffnesses and duty cycles.
+//!
+//! Every grid point is an independent pure computation on its own copy of the setup, so the grid
+//! runs in parallel (rayon) and gives the same numbers, in the same order, on any thread count.
+
+use super::continuous::continuous_model_radius;
+use super::period::period_map;
+use crate::error::ParamError;
+use crate::mass::MassSetup;
+use crate::profile::Stiffness;
+use crate::timing::Timing;
+use rayon::prelude::*;
+
+/// Which duty cycles a grid visits at each switching period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Duties<'a> {
+    /// Every multiple of `1/P`: `0, 1/P, …, 1` (the values the quantiser can produce).
+    Grid,
+    /// These values, each quantised to the period's `1/P` grid.
+    List(&'a [f64]),
+}
+
+/// One grid point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridRow {
+    /// `δ` (s).
+    pub period: f64,
+    /// `T_d` (s).
+    pub delay: f64,
+    /// `k_e` (N/m).
+    pub stiffness: f64,
+    /// `n`, quantised to `1/P`.
+    pub duty: f64,
+    /// `ρ` of the exact period map of the simulator.
+    pub rho_exact: f64,
+    /// `ρ` of the thesis's continuous model (eq 4.6).
+    pub rho_eq46: f64,
+}
+
+impl GridRow {
+    /// Whether the exact map is asymptotically stable (`ρ < 1`).
+    pub fn stable(&self) -> bool {
+        self.rho_exact < 1.0
+    }
+}
+
+/// `setup` with switching period `period`, force delay `delay` and constant stiffness `ke`.
+pub fn setup_at(
+    setup: &MassSetup,
+    period: f64,
+    delay: f64,
+    ke: f64,
+) -> Result<MassSetup, ParamError> {
+    let t = setup.sim.timing;
+    let mut s = setup.clone();
+    s.sim.timing = Timing::new(t.sample_period, t.substeps, period)?;
+    s.sim.sensor.delay = delay;
+    s.stiffness = Stiffness::Constant(ke);
+    // The analysis runs one period; the setup's own duration only has to hold the delay.
+    let min_samples = (delay / t.sample_period).ceil() as usize + 1;
+    s.sim.samples = s.sim.samples.max(min_samples);
+    s.validate()?;
+    Ok(s)
+}
+
+/// The grid's points in row order: period-major, then delay, stiffness, duty.
+fn jobs(
+    setup: &MassSetup,
+    stiffnesses: &[f64],
+    duties: Duties<'_>,
+    periods: &[f64],
+    delays: &[f64],
+) -> Result<Vec<(MassSetup, f64)>, ParamError> {
+    let mut jobs = Vec::new();
+    for &period in periods {
+        for &delay in delays {
+            for &ke in stiffnesses {
+                let s = setup_at(setup, period, delay, ke)?;
+                let p = s.sim.timing.period_samples;
+                match duties {
+                    Duties::Grid => {
+                        for a in 0..=p {
+                            jobs.push((s.clone(), f64::from(a) / f64::from(p)));
+                        }
+                    }
+                    Duties::List(list) => jobs.extend(list.iter().map(|&n| (s.clone(), n))),
+                }
+            }
+        }
+    }
+    Ok(jobs)
+}
+
+/// `ρ` of the exact map and of eq 4.6 at every point of periods × delays × stiffnesses × duties,
+/// all other parameters from `setup` (see [`period_map`] for what the analysis changes). Rows
+/// are period-major, then delay, stiffness, duty; each is computed independently, in parallel.
+pub fn rho_grid(
+    setup: &MassSetup,
+    stiffnesses: &[f64],
+    duties: Duties<'_>,
+    periods: &[f64],
+    delays: &[f64],
+) -> Result<Vec<GridRow>, ParamError> {
+    let jobs = jobs(setup, stiffnesses, duties, periods, delays)?;
+    jobs.par_iter()
+        .map(|(s, n)| {
+            let map = period_map(s, *n)?;
+            Ok(GridRow {
+                period: s.sim.timing.switching_period(),
+                delay: s.sim.sensor.delay,
+                stiffness: s.stiffness.at(0.0),
+                duty: map.duty,
+                rho_exact: map.spectral_radius(),
+                rho_eq46: continuous_model_radius(s, *n)?,
+            })
+        })
+        .collect()
+}
+
+/// For each stiffness, the largest duty `n` on `setup`'s `1/P` grid such that every duty from
+/// `0` to `n` is stable (`ρ < 1`), or `None` if pure impedance (`n = 0`) is unstable already.
+/// Duties above the first unstable one are not considered, even if some are stable again.
+pub fn max_stable_duty(
+    setup: &MassSetup,
+    stiffnesses: &[f64],
+) -> Result<Vec<Option<f64>>, ParamError> {
+    let period = setup.sim.timing.switching_period();
+    let delay = setup.sim.sensor.delay;
+    let rows = rho_grid(setup, stiffnesses, Duties::Grid, &[period], &[delay])?;
+    let per_ke = setup.sim.timing.period_samples as usize + 1;
+    Ok(rows
+        .chunks(per_ke)
+        .map(|c| c.iter().take_while(|r| r.stable()).last().map(|r| r.duty))
+        .collect())
+}

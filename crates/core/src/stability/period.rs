@@ -1,0 +1,178 @@
+//! The exact period map of the simulated closed loop, built column by column from
+//! [`Simulation::step`].
+
+use super::eigen::{eigenvalues, spectral_radius};
+use super::state::{HybridSim, StateLayout, VectorState, labels, read_state, write_state};
+use crate::control::{Hybrid, SwitchedLaws};
+use crate::error::ParamError;
+use crate::mass::{MassLaws, MassSetup};
+use crate::plant::Plant;
+use crate::policy::{DutyPolicy, FixedDuty, quantize};
+use crate::profile::CommandProfile;
+use crate::sim::{SimConfig, Simulation, Task};
+use nalgebra::{Complex, DMatrix};
+
+/// The map `z_{k+1} = Φ z_k` of the closed loop's state from one switching-period boundary to the
+/// next, for a fixed duty cycle (see the [module docs](super)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeriodMap {
+    /// `Φ`, `dim × dim`.
+    pub matrix: DMatrix<f64>,
+    /// The name of each state component (row and column of `Φ`).
+    pub labels: Vec<String>,
+    /// The layout of the state vector.
+    pub layout: StateLayout,
+    /// The duty cycle analysed, quantised: `n_a / P`.
+    pub duty: f64,
+    /// `P`, outer samples per period.
+    pub period_samples: u32,
+    /// `n_a`, admittance samples per period (the last `n_a` of the `P`).
+    pub admittance_samples: u32,
+}
+
+impl PeriodMap {
+    /// The eigenvalues of `Φ`.
+    pub fn eigenvalues(&self) -> Vec<Complex<f64>> {
+        eigenvalues(&self.matrix)
+    }
+
+    /// `ρ(Φ)`: the closed loop is asymptotically stable iff `ρ < 1`.
+    pub fn spectral_radius(&self) -> f64 {
+        spectral_radius(&self.matrix)
+    }
+}
+
+/// The linear system the analysis sees in `setup`: the same plant, model, gains, clocks and
+/// sensor delay, with the parts that are not linear and time-invariant removed — Coulomb
+/// friction `F_c = 0`, force noise `σ = 0`, command `x_0 ≡ 0` (so the map is linear, not
+/// affine) — and a run of exactly one period with no divergence bound. Viscous friction `c_v`
+/// is kept: it is linear. Errors if `setup` is invalid or its stiffness is not constant.
+pub fn linear_setup(setup: &MassSetup) -> Result<MassSetup, ParamError> {
+    setup.validate()?;
+    if setup.stiffness.constant().is_none() {
+        return Err(ParamError::new(
+            "environment.stiffness",
+            setup.stiffness.max(),
+            "must be constant for the stability analysis",
+        ));
+    }
+    let mut s = setup.clone();
+    s.plant.coulomb = 0.0;
+    s.sim.sensor.noise = 0.0;
+    s.command = CommandProfile::step(0.0);
+    s.sim.samples = s.sim.timing.period_samples as usize;
+    s.sim.divergence_bound = f64::MAX;
+    Ok(s)
+}
+
+/// The exact period map of the 1-DOF hybrid of `setup` at fixed duty `duty ∈ [0, 1]`, built
+/// from the simulator's own step on [`linear_setup`]`(setup)`.
+pub fn period_map(setup: &MassSetup, duty: f64) -> Result<PeriodMap, ParamError> {
+    if !(0.0..=1.0).contains(&duty) {
+        return Err(ParamError::new(
+            "controller.duty",
+            duty,
+            "must lie in [0, 1]",
+        ));
+    }
+    let lin = linear_setup(setup)?;
+    let period = lin.sim.timing.period_samples;
+    let adm = quantize(duty, period);
+    let plant = lin.plant();
+    let task = lin.task();
+    let mut c = Hybrid::new(lin.laws(), FixedDuty(duty), period);
+    let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, adm == period);
+    let matrix = period_matrix(&plant, &mut c, &task, &lin.sim, &layout);
+    let mut labels = labels::<<MassLaws as SwitchedLaws<_>>::Admittance>(&layout);
+    labels[0] = "x".into();
+    labels[1] = "xdot".into();
+    Ok(PeriodMap {
+        matrix,
+        labels,
+        layout,
+        duty: f64::from(adm) / f64::from(period),
+        period_samples: period,
+        admittance_samples: adm,
+    })
+}
+
+/// `ρ` of the exact period map (see [`period_map`]).
+pub fn spectral_radius_of(setup: &MassSetup, duty: f64) -> Result<f64, ParamError> {
+    Ok(period_map(setup, duty)?.spectral_radius())
+}
+
+/// The components live at a period boundary: plant and delay line always; the admittance state
+/// only if the period starts in admittance (`n = 1`: it carries over); the last impedance
+/// command never for a fixed duty (it is read only at an impedance → admittance switch, and
+/// every period that has one has written it earlier in the same period).
+pub fn boundary_layout<P, L, D>(
+    plant: &P,
+    controller: &mut Hybrid<L, P::Io, D>,
+    task: &Task,
+    cfg: &SimConfig,
+    admittance_first: bool,
+) -> StateLayout
+where
+    P: Plant,
+    L: SwitchedLaws<P::Io>,
+    L::Admittance: VectorState,
+    D: DutyPolicy,
+{
+    let sim = Simulation::new(plant, controller, task, cfg);
+    StateLayout::of(&sim, admittance_first, false)
+}
+
+/// Runs one switching period of `P` samples from a period boundary with the state `z_in`, and
+/// reads the state at the next boundary into `z_out`. A fresh simulation (and a reset
+/// controller) per call, so calls are independent.
+pub fn run_period<P, L, D>(
+    plant: &P,
+    controller: &mut Hybrid<L, P::Io, D>,
+    task: &Task,
+    cfg: &SimConfig,
+    layout: &StateLayout,
+    z_in: &[f64],
+    z_out: &mut [f64],
+) where
+    P: Plant,
+    L: SwitchedLaws<P::Io>,
+    L::Admittance: VectorState,
+    D: DutyPolicy,
+{
+    let mut sim: HybridSim<'_, P, L, D> = Simulation::new(plant, controller, task, cfg);
+    write_state(&mut sim, layout, z_in);
+    for _ in 0..cfg.timing.period_samples {
+        sim.step(&mut ());
+    }
+    debug_assert_eq!(sim.controller().slot(), 0, "ended on a period boundary");
+    read_state(&sim, layout, z_out);
+}
+
+/// `Φ` column by column: column `j` is [`run_period`] from the `j`-th unit vector. Exact for a
+/// linear, time-invariant closed loop (zero command, no Coulomb friction, no noise, constant
+/// stiffness; see [`linear_setup`]).
+pub fn period_matrix<P, L, D>(
+    plant: &P,
+    controller: &mut Hybrid<L, P::Io, D>,
+    task: &Task,
+    cfg: &SimConfig,
+    layout: &StateLayout,
+) -> DMatrix<f64>
+where
+    P: Plant,
+    L: SwitchedLaws<P::Io>,
+    L::Admittance: VectorState,
+    D: DutyPolicy,
+{
+    let n = layout.dim();
+    let mut phi = DMatrix::zeros(n, n);
+    let mut z = vec![0.0; n];
+    let mut out = vec![0.0; n];
+    for j in 0..n {
+        z.fill(0.0);
+        z[j] = 1.0;
+        run_period(plant, controller, task, cfg, layout, &z, &mut out);
+        phi.column_mut(j).copy_from_slice(&out);
+    }
+    phi
+}
