@@ -3,8 +3,9 @@
 //! `Φ_4.6 = S_ia e^{A_a nδ} S_ai e^{A_i (1−n)δ}` on `X_i = (x, ẋ)`, with `A_i`, `A_a` of eq 2.10,
 //! `S_ai = [I; S]` (eq 2.14, `S` of eq 2.15) and `S_ia = [I O]` (eq 2.16); the input terms of
 //! eq 4.6 vanish for `x_0 = 0`. An independent model next to the exact map of the simulator: it
-//! shows what the force delay, the 1 kHz sampling with its holds, the model mass and the
-//! measured (backward-difference) transfer change.
+//! shows what the force delay, the 1 kHz sampling with its holds, the model-mass error in the
+//! impedance phase and the measured (backward-difference) transfer change — and, at `n = 1`,
+//! the reset the thesis's model has and the simulator does not (SPEC §10).
 
 use super::eigen::spectral_radius;
 use super::period::linear_setup;
@@ -44,9 +45,15 @@ pub fn admittance_matrix(setup: &MassSetup, ke: f64) -> Matrix4<f64> {
 }
 
 /// `Φ_4.6` for `setup`'s stiffness and period at duty `duty` (quantised to the same `1/P` grid
-/// as the exact map). **Decision**: eq 4.6 has a single mass `m`; the thesis's `A_i` is the
-/// impedance loop with an exact model, so the true mass `m` is used in `A_a` and `S` alike, and
-/// `m̂`, `c_v` and the delay do not enter.
+/// as the exact map).
+///
+/// **Decision**: the thesis writes one mass `m`. Here each `m` is the mass its term describes:
+/// the plant's true `m` in `A_a` (the mass under the servo), the controllers' `m̂` in `S` (the
+/// transfer as the controller computes it, eq 2.12–2.13 with `m̂`, as [`MassLaws`] does). `A_i`
+/// is the ideal impedance dynamics as printed, i.e. it assumes `m̂ = m`; for `m̂ ≠ m` that is
+/// one of the differences to the exact map. Viscous friction and the delay do not enter.
+///
+/// [`MassLaws`]: crate::mass::MassLaws
 pub fn continuous_model_map(setup: &MassSetup, duty: f64) -> Result<Matrix2<f64>, ParamError> {
     if !(0.0..=1.0).contains(&duty) {
         return Err(ParamError::new(
@@ -61,7 +68,7 @@ pub fn continuous_model_map(setup: &MassSetup, duty: f64) -> Result<Matrix2<f64>
     let p = timing.period_samples;
     let n = f64::from(quantize(duty, p)) / f64::from(p);
     let delta = timing.switching_period();
-    let s = s_matrix(lin.plant.mass, &lin.target, &lin.servo, ke);
+    let s = s_matrix(lin.model_mass, &lin.target, &lin.servo, ke);
     let mut s_ai = Matrix4x2::<f64>::zeros();
     s_ai.fixed_view_mut::<2, 2>(0, 0)
         .copy_from(&Matrix2::identity());

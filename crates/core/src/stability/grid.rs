@@ -23,7 +23,7 @@ pub enum Duties<'a> {
 /// One grid point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridRow {
-    /// `δ` (s).
+    /// `δ` (s), as given to [`rho_grid`] (the analysis uses `P = δ/T` samples).
     pub period: f64,
     /// `T_d` (s).
     pub delay: f64,
@@ -70,7 +70,7 @@ fn jobs(
     duties: Duties<'_>,
     periods: &[f64],
     delays: &[f64],
-) -> Result<Vec<(MassSetup, f64)>, ParamError> {
+) -> Result<Vec<(MassSetup, f64, f64)>, ParamError> {
     let mut jobs = Vec::new();
     for &period in periods {
         for &delay in delays {
@@ -80,10 +80,12 @@ fn jobs(
                 match duties {
                     Duties::Grid => {
                         for a in 0..=p {
-                            jobs.push((s.clone(), f64::from(a) / f64::from(p)));
+                            jobs.push((s.clone(), f64::from(a) / f64::from(p), period));
                         }
                     }
-                    Duties::List(list) => jobs.extend(list.iter().map(|&n| (s.clone(), n))),
+                    Duties::List(list) => {
+                        jobs.extend(list.iter().map(|&n| (s.clone(), n, period)));
+                    }
                 }
             }
         }
@@ -103,10 +105,10 @@ pub fn rho_grid(
 ) -> Result<Vec<GridRow>, ParamError> {
     let jobs = jobs(setup, stiffnesses, duties, periods, delays)?;
     jobs.par_iter()
-        .map(|(s, n)| {
+        .map(|(s, n, period)| {
             let map = period_map(s, *n)?;
             Ok(GridRow {
-                period: s.sim.timing.switching_period(),
+                period: *period,
                 delay: s.sim.sensor.delay,
                 stiffness: s.stiffness.at(0.0),
                 duty: map.duty,

@@ -45,9 +45,10 @@
 //! # The thesis's model ([`continuous_model_map`])
 //!
 //! Eq 4.6, `Φ_4.6 = S_ia e^{A_a nδ} S_ai e^{A_i(1−n)δ}` on `(x, ẋ)`: continuous time, no delay,
-//! exact model mass, the transfer with the exact `Ḟ` (eq 2.15), and at `n = 1` an admittance
-//! period that starts with a transfer (the thesis's reset). Comparing it with the exact map
-//! shows what the delay and the digital implementation change.
+//! the ideal impedance dynamics `A_i` (as if `m̂ = m`), the transfer with the exact `Ḟ`
+//! (eq 2.15, with `m̂`), and at `n = 1` an admittance period that starts with a transfer (the
+//! thesis's reset). Comparing it with the exact map shows what the delay and the digital
+//! implementation change.
 //!
 //! # Beyond the 1-DOF plant
 //!
