@@ -130,7 +130,7 @@ fn claim_instabilities_appear_in_stiff_environments_with_n_close_to_one() {
             .map(|(k, _)| *k);
         let n1: Vec<&GridRow> = rows.iter().filter(|r| r.duty == 1.0).collect();
         assert_eq!(first_any, first_unstable(&n1), "T_d {d}");
-        // What we found (pure admittance's limit; see the stability notes): between 6500 and
+        // What we found (pure admittance's limit, docs/stability.md): between 6500 and
         // 7000 N/m without delay, 3000–3500 at 2 ms, 2500–3000 at 3 ms.
         let (lo, hi) = [(6500.0, 7000.0), (3000.0, 3500.0), (2500.0, 3000.0)]
             [DELAYS.iter().position(|x| *x == d).unwrap()];
