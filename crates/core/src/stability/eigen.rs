@@ -54,7 +54,33 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
     schur.complex_eigenvalues().iter().copied().collect()
 }
 
-/// The spectral radius `ρ(A) = max |λ_i|` (0 for an empty matrix).
+/// The spectral radius `ρ(A) = max |λ_i|` (0 for an empty matrix). A matrix with a non-finite
+/// entry — a period map whose run overflowed within one period — has `ρ = ∞`.
 pub fn spectral_radius(a: &DMatrix<f64>) -> f64 {
+    if !a.iter().all(|v| v.is_finite()) {
+        return f64::INFINITY;
+    }
     eigenvalues(a).iter().map(|l| l.norm()).fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn balanced_eigenvalues_of_a_badly_scaled_companion_matrix() {
+        // Roots 0.9 ± 0.1i and 1e-3, with rows scaled by 1e6 and columns by 1e-6.
+        let c = DMatrix::from_row_slice(
+            3,
+            3,
+            &[1.801, -0.8218, 0.00082, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+        );
+        let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1e6, 1.0, 1e-6]));
+        let a = &d * c * d.try_inverse().unwrap();
+        let rho = spectral_radius(&a);
+        assert!((rho - 0.82f64.sqrt()).abs() < 1e-12, "ρ = {rho}");
+        let mut inf = a.clone();
+        inf[(0, 0)] = f64::NAN;
+        assert_eq!(spectral_radius(&inf), f64::INFINITY);
+    }
 }
