@@ -3,9 +3,11 @@
 //! Line plots in one or more stacked panels sharing the time axis, drawn with `plotters` and an
 //! embedded DejaVu Sans font, so no system font or package is needed.
 
+mod heatmap;
 mod line;
 mod style;
 
+pub use heatmap::{Heatmap, contour_segments, save_heatmap};
 pub use line::{Figure, Panel, Series, save_figure};
 
 /// A figure could not be drawn or written.
