@@ -267,6 +267,18 @@ pub enum Stiffness {
         /// Time constant (s).
         tau: f64,
     },
+    /// `initial` before `times[0]`; from `times[i]` on, `k_e` relaxes exponentially with time
+    /// constant `tau` towards `values[i]`, continuously (a first-order lag of a piecewise target).
+    Exponentials {
+        /// Stiffness before `times[0]` (N/m).
+        initial: f64,
+        /// Times the target changes (s), strictly increasing.
+        times: Vec<f64>,
+        /// Targets (N/m).
+        values: Vec<f64>,
+        /// Time constant (s).
+        tau: f64,
+    },
     /// Linear change from `from` at `start` to `to` at `end`, constant outside.
     Ramp {
         /// Stiffness before `start` (N/m).
@@ -302,6 +314,19 @@ impl Stiffness {
                 non_negative("from", *from)?;
                 non_negative("to", *to)?;
                 non_negative("start", *start)?;
+                positive("tau", *tau)?;
+            }
+            Stiffness::Exponentials {
+                initial,
+                times,
+                values,
+                tau,
+            } => {
+                non_negative("initial", *initial)?;
+                check_breakpoints(times, values.len())?;
+                for (i, v) in values.iter().enumerate() {
+                    non_negative(&format!("values[{i}]"), *v)?;
+                }
                 positive("tau", *tau)?;
             }
             Stiffness::Ramp {
@@ -350,6 +375,22 @@ impl Stiffness {
                     to + (from - to) * (-(t - start) / tau).exp()
                 }
             }
+            Stiffness::Exponentials {
+                initial,
+                ref times,
+                ref values,
+                tau,
+            } => {
+                let mut k = initial;
+                for (i, (&ti, &vi)) in times.iter().zip(values).enumerate() {
+                    if t < ti {
+                        break;
+                    }
+                    let end = times.get(i + 1).copied().unwrap_or(f64::INFINITY).min(t);
+                    k = vi + (k - vi) * (-(end - ti) / tau).exp();
+                }
+                k
+            }
             Stiffness::Ramp {
                 from,
                 to,
@@ -383,6 +424,9 @@ impl Stiffness {
             Stiffness::Exponential { from, to, .. } | Stiffness::Ramp { from, to, .. } => {
                 from.max(*to)
             }
+            Stiffness::Exponentials {
+                initial, values, ..
+            } => values.iter().fold(*initial, |m, v| m.max(*v)),
         }
     }
 }
@@ -470,6 +514,27 @@ mod tests {
             end: 2.0,
         };
         assert!((r.at(1.5) - 50.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn exponentials_relax_continuously_towards_each_target() {
+        let k = Stiffness::Exponentials {
+            initial: 3000.0,
+            times: vec![1.0, 2.0],
+            values: vec![10.0, 2000.0],
+            tau: 0.1,
+        };
+        assert_eq!(k.at(0.5), 3000.0);
+        let at = |t: f64| k.at(t);
+        assert!((at(1.1) - (10.0 + 2990.0 * (-1.0f64).exp())).abs() < 1e-9);
+        let k2 = 10.0 + 2990.0 * (-10.0f64).exp();
+        assert!(
+            (at(2.0) - k2).abs() < 1e-9,
+            "continuous at the second change"
+        );
+        assert!((at(2.1) - (2000.0 + (k2 - 2000.0) * (-1.0f64).exp())).abs() < 1e-9);
+        assert!((at(1.0 - 1e-12) - at(1.0)).abs() < 1e-6);
+        assert_eq!(k.max(), 3000.0);
     }
 
     #[test]

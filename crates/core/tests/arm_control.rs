@@ -296,8 +296,8 @@ fn a_setpoint_outside_the_workspace_is_a_control_fault() {
         reference: plant.reference(setup.command.eval(0.0)),
     };
     let far = ArmAdmittance {
-        e: setup.wall().normal() * 1.0,
-        e_dot: Vector2::zeros(),
+        p: input.reference.pos + setup.wall().normal() * 1.0,
+        p_dot: Vector2::zeros(),
     };
     let err = laws.setpoint(&far, &input).unwrap_err();
     assert_eq!(err.reason, FaultReason::Unreachable, "{err:?}");

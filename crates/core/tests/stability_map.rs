@@ -113,11 +113,8 @@ fn step_response_of_simulate_is_the_affine_period_recursion() {
         let cvec = DVector::from_vec(cvec);
 
         // The real run: from rest at the contact point; a first admittance sample starts the
-        // model at the plant state, x_d − x_0 = −0.5 m.
-        let mut z = DVector::zeros(dim);
-        if map.layout.admittance > 0 {
-            z[dim - 2] = -0.5;
-        }
+        // model at the plant state, x_d = x = 0, so the state vector starts at zero.
+        let mut z: DVector<f64> = DVector::zeros(dim);
         let mut run = lin.clone();
         run.sim.samples = periods * p;
         run.sim.divergence_bound = 1e6;

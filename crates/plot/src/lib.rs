@@ -3,6 +3,8 @@
 //! Line plots in one or more stacked panels sharing the time axis, drawn with `plotters` and an
 //! embedded DejaVu Sans font, so no system font or package is needed.
 
+#![cfg_attr(test, allow(clippy::float_cmp))] // exact comparisons in tests are deliberate
+
 mod heatmap;
 mod line;
 mod style;

@@ -177,6 +177,7 @@ fn draw_panel<DB: DrawingBackend>(
                 .filter(|(x, y)| x.is_finite() && y.is_finite())
                 .map(|(x, y)| (*x, *y))
                 .collect();
+        let pts = decimate(pts, 1200);
         let style = color.stroke_width(2);
         let anno = if s.dashed {
             chart
@@ -204,8 +205,61 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Keeps at most about `2 · buckets` points of a curve ordered in x: the first and last point
+/// and, per bucket of equal point count, its minimum and maximum in y (in x order), so spikes
+/// and envelopes survive while the files stay small.
+pub fn decimate(pts: Vec<(f64, f64)>, buckets: usize) -> Vec<(f64, f64)> {
+    if pts.len() <= 2 * buckets || buckets == 0 {
+        return pts;
+    }
+    let size = pts.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    out.push(pts[0]);
+    for chunk in pts.chunks(size) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in chunk.iter().enumerate() {
+            if p.1 < chunk[lo].1 {
+                lo = i;
+            }
+            if p.1 > chunk[hi].1 {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push(chunk[a]);
+        if b != a {
+            out.push(chunk[b]);
+        }
+    }
+    out.push(pts[pts.len() - 1]);
+    out
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn decimation_keeps_spikes_and_ends() {
+        let pts: Vec<(f64, f64)> = (0..10_000)
+            .map(|i| {
+                (
+                    f64::from(i),
+                    if i == 4321 {
+                        9.0
+                    } else {
+                        (f64::from(i) * 0.01).sin()
+                    },
+                )
+            })
+            .collect();
+        let d = super::decimate(pts.clone(), 500);
+        assert!(d.len() <= 1002, "{}", d.len());
+        assert_eq!(d[0], pts[0]);
+        assert_eq!(*d.last().unwrap(), pts[9999]);
+        assert!(d.iter().any(|p| p.1 == 9.0));
+        assert!(d.windows(2).all(|w| w[1].0 >= w[0].0));
+        assert_eq!(super::decimate(pts[..100].to_vec(), 500).len(), 100);
+    }
+
     use super::*;
 
     #[test]

@@ -273,7 +273,7 @@ impl<'de> Deserialize<'de> for StiffnessDoc {
                 .map(StiffnessDoc::Profile)
                 .map_err(|e| D::Error::custom(e.message())),
             other => Err(D::Error::custom(format!(
-                "expected a number (N/m) or a profile table {{ kind = \"piecewise\" | \"exponential\" | \"ramp\", … }}, found {}",
+                "expected a number (N/m) or a profile table {{ kind = \"piecewise\" | \"exponential\" | \"exponentials\" | \"ramp\", … }}, found {}",
                 other.type_str()
             ))),
         }
@@ -305,6 +305,18 @@ pub enum StiffnessProfileDoc {
         /// Start of the change (s).
         #[serde(default)]
         start: f64,
+        /// Time constant (s).
+        tau: f64,
+    },
+    /// `initial` before `times[0]`; from `times[i]` on, relaxes with time constant `tau`
+    /// towards `values[i]` (continuous).
+    Exponentials {
+        /// Stiffness before `times[0]` (N/m).
+        initial: f64,
+        /// Times the target changes (s), increasing.
+        times: Vec<f64>,
+        /// Targets (N/m).
+        values: Vec<f64>,
         /// Time constant (s).
         tau: f64,
     },

@@ -108,6 +108,17 @@ fn stiffness(doc: &EnvironmentDoc) -> Result<Stiffness, ParamError> {
                 start,
                 tau,
             },
+            StiffnessProfileDoc::Exponentials {
+                initial,
+                times,
+                values,
+                tau,
+            } => Stiffness::Exponentials {
+                initial,
+                times,
+                values,
+                tau,
+            },
             StiffnessProfileDoc::Ramp {
                 from,
                 to,

@@ -9,17 +9,18 @@ use crate::integrate::Zoh2;
 use crate::plant::IoInput;
 use nalgebra::Vector2;
 
-/// The admittance model's state relative to the command, in the base frame:
-/// `ε = p_d − p_0`, `ε̇ = ṗ_d − ṗ_0`.
+/// The admittance model's state, the desired Cartesian trajectory `(p_d, ṗ_d)` in the base frame.
 ///
-/// In these coordinates the model `M_d ε̈ + D_d ε̇ + K_d ε = F̃` is driven by the measured force
-/// alone, so its zero-order-hold discretisation is exact for any command profile.
+/// The model `M_d(p̈_d − p̈_0) + D_d(ṗ_d − ṗ_0) + K_d(p_d − p_0) = F̃` is stepped per environment
+/// axis with the measured force held and the command entering as an input affine over the sample
+/// (exact for piecewise-linear commands); `p_d` and `ṗ_d` stay continuous when the command steps
+/// or bends (no Dirac impulses, SPEC §3).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ArmAdmittance {
-    /// `ε = p_d − p_0` (m).
-    pub e: Vector2<f64>,
-    /// `ε̇ = ṗ_d − ṗ_0` (m/s).
-    pub e_dot: Vector2<f64>,
+    /// `p_d` (m).
+    pub p: Vector2<f64>,
+    /// `ṗ_d` (m/s).
+    pub p_dot: Vector2<f64>,
 }
 
 /// Impedance law, Cartesian admittance model and transfer of the arm controller, with the
@@ -134,8 +135,8 @@ impl ArmLaws {
 
     /// The Cartesian desired trajectory `(p_d, ṗ_d)` of an admittance state.
     #[inline(always)]
-    fn desired(&self, s: &ArmAdmittance, r: &ArmReference) -> (Vector2<f64>, Vector2<f64>) {
-        (r.pos + s.e, r.vel + s.e_dot)
+    fn desired(&self, s: &ArmAdmittance, _r: &ArmReference) -> (Vector2<f64>, Vector2<f64>) {
+        (s.p, s.p_dot)
     }
 }
 
@@ -185,8 +186,8 @@ impl SwitchedLaws<ArmIo> for ArmLaws {
     fn admittance_from_plant(&self, i: &IoInput<ArmIo>) -> ArmAdmittance {
         let tr = Trig::new(&i.kin.q);
         ArmAdmittance {
-            e: self.links.position_at(&tr) - i.reference.pos,
-            e_dot: self.links.velocity_at(&tr, &i.kin.q_dot) - i.reference.vel,
+            p: self.links.position_at(&tr),
+            p_dot: self.links.velocity_at(&tr, &i.kin.q_dot),
         }
     }
 
@@ -210,8 +211,8 @@ impl SwitchedLaws<ArmIo> for ArmLaws {
         );
         let tr = Trig::new(&sp.q);
         ArmAdmittance {
-            e: self.links.position_at(&tr) - i.reference.pos,
-            e_dot: self.links.velocity_at(&tr, &sp.q_dot) - i.reference.vel,
+            p: self.links.position_at(&tr),
+            p_dot: self.links.velocity_at(&tr, &sp.q_dot),
         }
     }
 
@@ -226,18 +227,32 @@ impl SwitchedLaws<ArmIo> for ArmLaws {
         Ok(ArmSetpoint { q, q_dot })
     }
 
-    /// One exact zero-order-hold step of the model per environment axis.
+    /// One exact step of the model per environment axis (force held, command affine), in
+    /// coordinates relative to the contact point.
     #[inline(always)]
     fn advance(&self, s: &mut ArmAdmittance, i: &IoInput<ArmIo>) {
         let w = &self.wall;
-        let (en, et) = w.to_env(&s.e);
-        let (vn, vt) = w.to_env(&s.e_dot);
-        let (fnorm, ftan) = w.to_env(&i.force);
-        let (en, vn) = self.zoh_normal.step(en, vn, fnorm);
-        let (et, vt) = self.zoh_tangent.step(et, vt, ftan);
+        let r = &i.reference;
+        let (pn, pt) = w.to_env(&(s.p - w.contact()));
+        let (vn, vt) = w.to_env(&s.p_dot);
+        let (fn_, ft) = w.to_env(&i.force);
+        let (cn, ct) = w.to_env(&(r.pos - w.contact()));
+        let (cvn, cvt) = w.to_env(&r.vel);
+        let (can, cat) = w.to_env(&r.acc);
+        // u(t) = F̃ + M_d p̈_0 + D_d ṗ_0 + K_d p_0 per axis, affine over the sample.
+        let input = |g: &crate::target::TargetImpedance, f: f64, c: f64, cv: f64, ca: f64| {
+            (
+                f + g.inertia * ca + g.damping * cv + g.stiffness * c,
+                g.damping * ca + g.stiffness * cv,
+            )
+        };
+        let (un0, un1) = input(&self.target.normal, fn_, cn, cvn, can);
+        let (ut0, ut1) = input(&self.target.tangential, ft, ct, cvt, cat);
+        let (pn, vn) = self.zoh_normal.step_ramp(pn, vn, un0, un1);
+        let (pt, vt) = self.zoh_tangent.step_ramp(pt, vt, ut0, ut1);
         *s = ArmAdmittance {
-            e: w.from_env(en, et),
-            e_dot: w.from_env(vn, vt),
+            p: w.contact() + w.from_env(pn, pt),
+            p_dot: w.from_env(vn, vt),
         };
     }
 

@@ -7,17 +7,19 @@ use crate::plant::IoInput;
 use crate::target::TargetImpedance;
 use nalgebra::Matrix2;
 
-/// The admittance model's state, relative to the command: `(x_d − x_0, ẋ_d − ẋ_0)`.
+/// The admittance model's state, the desired trajectory `(x_d, ẋ_d)`.
 ///
-/// In these coordinates the model `M_d(ẍ_d − ẍ_0) + D_d(ẋ_d − ẋ_0) + K_d(x_d − x_0) = F̃` is driven
-/// by the measured force alone, so its zero-order-hold discretisation is exact for any command
-/// profile.
+/// The model `M_d(ẍ_d − ẍ_0) + D_d(ẋ_d − ẋ_0) + K_d(x_d − x_0) = F̃` is driven by the measured force
+/// (held over the sample) and by the command, which enters as `M_d ẍ_0 + D_d ẋ_0 + K_d x_0` — an
+/// input affine in time over the sample for piecewise-linear commands, discretised exactly. `x_d`
+/// and `ẋ_d` stay continuous when the command steps or bends, as the reference's `x_r` does
+/// (SPEC §3: commands carry no Dirac impulses).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct MassAdmittance {
-    /// `x_d − x_0` (m).
-    pub e: f64,
-    /// `ẋ_d − ẋ_0` (m/s).
-    pub ed: f64,
+    /// `x_d` (m).
+    pub x: f64,
+    /// `ẋ_d` (m/s).
+    pub v: f64,
 }
 
 /// Impedance law, admittance model and transfer of the 1-DOF controller, with model mass `m̂`.
@@ -102,36 +104,35 @@ impl SwitchedLaws<MassIo> for MassLaws {
     #[inline(always)]
     fn admittance_from_plant(&self, i: &IoInput<MassIo>) -> MassAdmittance {
         MassAdmittance {
-            e: i.kin.x - i.reference.pos,
-            ed: i.kin.v - i.reference.vel,
+            x: i.kin.x,
+            v: i.kin.v,
         }
     }
 
     #[inline(always)]
     fn transfer(&self, i: &IoInput<MassIo>, effort: f64, effort_rate: f64) -> MassAdmittance {
-        let (xd, vd) = self.transfer_state(i.kin.x, i.kin.v, i.force, effort, effort_rate);
-        MassAdmittance {
-            e: xd - i.reference.pos,
-            ed: vd - i.reference.vel,
-        }
+        let (x, v) = self.transfer_state(i.kin.x, i.kin.v, i.force, effort, effort_rate);
+        MassAdmittance { x, v }
     }
 
     #[inline(always)]
     fn setpoint(
         &self,
         s: &MassAdmittance,
-        i: &IoInput<MassIo>,
+        _input: &IoInput<MassIo>,
     ) -> Result<MassSetpoint, ControlError> {
-        Ok(MassSetpoint {
-            x: i.reference.pos + s.e,
-            v: i.reference.vel + s.ed,
-        })
+        Ok(MassSetpoint { x: s.x, v: s.v })
     }
 
     #[inline(always)]
     fn advance(&self, s: &mut MassAdmittance, i: &IoInput<MassIo>) {
-        let (e, ed) = self.zoh.step(s.e, s.ed, i.force);
-        *s = MassAdmittance { e, ed };
+        let g = &self.target;
+        let r = &i.reference;
+        // u(t) = F̃ + M_d ẍ_0 + D_d ẋ_0 + K_d x_0, affine over the sample (F̃ held, ẍ_0 constant).
+        let u0 = i.force + g.inertia * r.acc + g.damping * r.vel + g.stiffness * r.pos;
+        let u1 = g.damping * r.acc + g.stiffness * r.vel;
+        let (x, v) = self.zoh.step_ramp(s.x, s.v, u0, u1);
+        *s = MassAdmittance { x, v };
     }
 
     #[inline(always)]

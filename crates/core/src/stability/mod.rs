@@ -24,7 +24,7 @@
 //! * the sensor's delay line, `⌊T_d/h⌋ + 2` force samples, oldest first. Its newest sample
 //!   always equals `−k_e x` and, for a delay that is a whole number of plant steps, its oldest
 //!   is never read: each of these adds one zero eigenvalue;
-//! * only for `n = 1`: the admittance model's state `(x_d − x_0, ẋ_d − ẋ_0)`, which carries
+//! * only for `n = 1`: the admittance model's state `(x_d, ẋ_d)`, which carries
 //!   over (pure admittance, SPEC §4 — the thesis's per-period reset at `n = 1` is not modelled,
 //!   SPEC §10). For `n < 1` each period starts in impedance, which drops it (eq 2.16), and a
 //!   fresh transfer (eq 2.12–2.14) rebuilds it within the period: it is not a state of `Φ`.

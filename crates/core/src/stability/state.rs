@@ -30,17 +30,17 @@ pub trait VectorState: Copy {
 
 impl VectorState for MassAdmittance {
     const DIM: usize = 2;
-    const LABELS: &'static [&'static str] = &["x_d-x_0", "xdot_d-xdot_0"];
+    const LABELS: &'static [&'static str] = &["x_d", "xdot_d"];
     fn zero() -> Self {
         Self::default()
     }
     fn get(&self, i: usize) -> f64 {
-        [self.e, self.ed][i]
+        [self.x, self.v][i]
     }
     fn set(&mut self, i: usize, v: f64) {
         match i {
-            0 => self.e = v,
-            _ => self.ed = v,
+            0 => self.x = v,
+            _ => self.v = v,
         }
     }
 }
