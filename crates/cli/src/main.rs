@@ -2,6 +2,7 @@
 //! controller. See `impadm --help`.
 
 mod output;
+mod reproduce;
 mod simulate;
 mod trace;
 
@@ -31,12 +32,20 @@ enum Command {
     /// `error.svg` (the deviation from the ideal trajectory, all runs overlaid). Output is staged
     /// and moved into DIR only when complete.
     Simulate(simulate::Args),
+    /// Reproduce every experiment of the thesis into an HTML report (`DIR/index.html`).
+    ///
+    /// Runs the thesis's experiments (SPEC §9) for both plants with the shipped scenario files and
+    /// trained weights, and writes one section per thesis figure group: plots, cost tables, the
+    /// thesis's stated outcome next to what we measured, and whether each claim holds. The page
+    /// is self-contained (no network), images are referenced relatively.
+    Reproduce(reproduce::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

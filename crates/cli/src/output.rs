@@ -30,15 +30,9 @@ impl Staging {
         })
     }
 
-    /// Where to write the staged file `name`.
-    pub fn path(&self, name: &str) -> PathBuf {
-        self.dir.join(name)
-    }
-
-    /// Writes `contents` to the staged file `name`.
-    pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> Result<()> {
-        let p = self.path(name);
-        fs::write(&p, contents).with_context(|| format!("cannot write {}", p.display()))
+    /// The staging folder itself.
+    pub fn dir(&self) -> &Path {
+        &self.dir
     }
 
     /// Moves every staged file into the destination, replacing files of the same name.

@@ -107,7 +107,7 @@ pub fn run(args: &Args) -> Result<()> {
         let results = run_all(scenario)?;
         let title = scenario.title.clone().unwrap_or(stem);
         let staging = Staging::new(&out)?;
-        write_outputs(&staging, path, scenario, &results, &title)?;
+        write_outputs(staging.dir(), path, scenario, &results, &title)?;
         let dir = staging.commit()?;
         if !args.quiet {
             print_table(&title, &results);
@@ -117,34 +117,35 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Writes the resolved scenario, the trace, the summary and the plots into `staging`.
+/// Writes the resolved scenario, the trace, the summary and the plots into the folder `dir`.
 pub fn write_outputs(
-    staging: &Staging,
+    dir: &Path,
     source: &Path,
     scenario: &Scenario,
     results: &[RunResult],
     title: &str,
 ) -> Result<()> {
-    staging.write("scenario.resolved.toml", resolved_toml(source, scenario)?)?;
-    write_trace_csv(&staging.path("trace.csv"), results)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let write = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).with_context(|| format!("cannot write {}", p.display()))
+    };
+    write("scenario.resolved.toml", resolved_toml(source, scenario)?)?;
+    write_trace_csv(&dir.join("trace.csv"), results)?;
     let summary = Summary::new(source, title, results);
-    staging.write(
+    write(
         "summary.json",
         serde_json::to_string_pretty(&summary)? + "\n",
     )?;
     let fig = error_figure(title, results);
-    save_figure(&fig, &staging.path("error.png"), &staging.path("error.svg"))?;
+    save_figure(&fig, &dir.join("error.png"), &dir.join("error.svg"))?;
     if scenario
         .runs
         .first()
         .is_some_and(|r| r.resolved.plant == PlantKind::Arm)
     {
         let fig = joints_figure(title, results);
-        save_figure(
-            &fig,
-            &staging.path("joints.png"),
-            &staging.path("joints.svg"),
-        )?;
+        save_figure(&fig, &dir.join("joints.png"), &dir.join("joints.svg"))?;
     }
     Ok(())
 }

@@ -1,0 +1,830 @@
+//! The experiments of SPEC §9, each producing one report section.
+
+use super::report::{Claim, FigureRef, Section, Table};
+use super::{Ctx, kv_table};
+use crate::simulate::{RunResult, load_scenario, run_all, write_outputs};
+use anyhow::Result;
+use impadm::control::ControllerSpec;
+use impadm::policy::{FixedDuty, Policy};
+use impadm_scenario::{ControllerDoc, ControllerKindDoc, PolicyDoc, Run, Scenario, Setup};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// An experiment: its name and the function that runs it.
+pub type Experiment = (&'static str, fn(&Ctx) -> Result<Section>);
+
+/// Every experiment, in report order.
+pub fn all() -> Vec<Experiment> {
+    vec![
+        ("fixed duty cycles", fixed_duty),
+        ("trained policy", trained_policy),
+        ("time-varying stiffness", time_varying),
+        ("robustness", robustness),
+        ("specialised training", specialised),
+        ("command profiles", command_profiles),
+    ]
+}
+
+/// `J` formatted, or "unstable".
+pub fn fmt_j(j: Option<f64>) -> String {
+    j.map_or_else(|| "unstable".into(), |v| format!("{v:.3e}"))
+}
+
+/// The cost of the run named `name`.
+pub fn cost(results: &[RunResult], name: &str) -> Option<f64> {
+    results
+        .iter()
+        .find(|r| r.name == name)
+        .and_then(|r| r.outcome.cost)
+}
+
+/// The duty cycle a run's controller stands for (0 impedance, 1 admittance), if fixed.
+fn fixed_duty_of(spec: &ControllerSpec) -> Option<f64> {
+    match spec {
+        ControllerSpec::Impedance => Some(0.0),
+        ControllerSpec::Admittance => Some(1.0),
+        ControllerSpec::Hybrid(Policy::Fixed(d)) => Some(d.0),
+        ControllerSpec::Hybrid(_) => None,
+    }
+}
+
+/// The fixed-duty run with the lowest cost: `(n, J)`.
+fn best_fixed(results: &[RunResult]) -> (f64, f64) {
+    results
+        .iter()
+        .filter_map(|r| Some((fixed_duty_of(&r.controller)?, r.outcome.cost?)))
+        .fold(
+            (f64::NAN, f64::INFINITY),
+            |b, x| if x.1 < b.1 { x } else { b },
+        )
+}
+
+/// The lowest cost among hybrids with `0 < n < 1`: `(n, J)`.
+fn best_interior(results: &[RunResult]) -> (f64, f64) {
+    results
+        .iter()
+        .filter_map(|r| Some((fixed_duty_of(&r.controller)?, r.outcome.cost?)))
+        .filter(|(n, _)| *n > 0.0 && *n < 1.0)
+        .fold(
+            (f64::NAN, f64::INFINITY),
+            |b, x| if x.1 < b.1 { x } else { b },
+        )
+}
+
+/// Late-time RMS of the error over its peak: near 0 for a damped response, large for a
+/// sustained oscillation.
+fn persistence(r: &RunResult, from: f64) -> f64 {
+    let t = r.trace.column("t");
+    let e = r.trace.column("error");
+    let late: Vec<f64> = t
+        .iter()
+        .zip(&e)
+        .filter(|(t, _)| **t >= from)
+        .map(|(_, e)| *e)
+        .collect();
+    let rms = (late.iter().map(|v| v * v).sum::<f64>() / late.len().max(1) as f64).sqrt();
+    let peak = e.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if peak > 0.0 { rms / peak } else { 0.0 }
+}
+
+/// The cost of `setup` under a fixed duty `n` (`None` if unstable).
+fn fixed_cost(setup: &Setup, n: f64) -> Result<Option<f64>> {
+    let spec = ControllerSpec::Hybrid(Policy::Fixed(FixedDuty(n)));
+    Ok(match setup {
+        Setup::Mass(m) => m.run_spec(&spec, &mut ())?.cost,
+        Setup::Arm(a) => a.run_spec(&spec, &mut ())?.cost,
+    })
+}
+
+/// The best fixed duty for `setup` on the 1/20 grid (1/10 in quick mode), in parallel:
+/// `(n, J)`, ties to the smaller n.
+pub fn search_best_duty(ctx: &Ctx, setup: &Setup) -> Result<(f64, f64)> {
+    let steps: u32 = if ctx.quick { 10 } else { 20 };
+    let costs = (0..=steps)
+        .into_par_iter()
+        .map(|i| {
+            let n = f64::from(i) / f64::from(steps);
+            fixed_cost(setup, n).map(|j| (n, j.unwrap_or(f64::INFINITY)))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(costs.into_iter().fold(
+        (f64::NAN, f64::INFINITY),
+        |b, x| if x.1 < b.1 { x } else { b },
+    ))
+}
+
+/// Adds to `scenario` a run of the hybrid with the best fixed duty for its first run's setup.
+fn add_best_fixed(ctx: &Ctx, scenario: &mut Scenario) -> Result<()> {
+    let Some(first) = scenario.runs.first() else {
+        return Ok(());
+    };
+    let (n, _) = search_best_duty(ctx, &first.setup)?;
+    let mut resolved = first.resolved.clone();
+    let name = format!("hybrid, best fixed n = {n:.2}");
+    resolved.name = Some(name.clone());
+    resolved.controller = ControllerDoc {
+        kind: ControllerKindDoc::Hybrid,
+        policy: Some(PolicyDoc::Fixed),
+        duty: Some(n),
+        period: resolved.controller.period,
+        ..ControllerDoc::default()
+    };
+    let run = Run {
+        name,
+        setup: first.setup.clone(),
+        controller: ControllerSpec::Hybrid(Policy::Fixed(FixedDuty(n))),
+        resolved,
+    };
+    scenario.runs.insert(2.min(scenario.runs.len()), run);
+    Ok(())
+}
+
+/// Runs a shipped scenario into `<section>/<stem>/` and returns its results and figures.
+pub fn run_scenario(
+    ctx: &Ctx,
+    section: &str,
+    rel: &str,
+    caption: &str,
+) -> Result<(Vec<RunResult>, Vec<FigureRef>)> {
+    run_scenario_with(ctx, section, rel, caption, false)
+}
+
+/// As [`run_scenario`], adding the hybrid with the best fixed duty when `best` is set.
+pub fn run_scenario_with(
+    ctx: &Ctx,
+    section: &str,
+    rel: &str,
+    caption: &str,
+    best: bool,
+) -> Result<(Vec<RunResult>, Vec<FigureRef>)> {
+    let path = ctx.data(rel);
+    let mut scenario = load_scenario(&path, &[])?;
+    if best {
+        add_best_fixed(ctx, &mut scenario)?;
+    }
+    let results = run_all(&scenario)?;
+    let stem = Path::new(rel)
+        .file_stem()
+        .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+    let dir = ctx.section_dir(section)?.join(&stem);
+    let title = scenario.title.clone().unwrap_or_else(|| stem.clone());
+    write_outputs(&dir, &path, &scenario, &results, &title)?;
+    let mut figs = vec![FigureRef {
+        svg: format!("{section}/{stem}/error.svg"),
+        png: format!("{section}/{stem}/error.png"),
+        caption: caption.to_string(),
+    }];
+    if dir.join("joints.svg").exists() {
+        figs.push(FigureRef {
+            svg: format!("{section}/{stem}/joints.svg"),
+            png: format!("{section}/{stem}/joints.png"),
+            caption: format!("{caption} — joint angles"),
+        });
+    }
+    Ok((results, figs))
+}
+
+/// A table of the runs' costs.
+pub fn cost_table(caption: &str, results: &[RunResult]) -> Table {
+    Table {
+        caption: caption.into(),
+        header: vec![
+            "run".into(),
+            "J (m² s)".into(),
+            "stable".into(),
+            "max |x − x_r| (m)".into(),
+        ],
+        rows: results
+            .iter()
+            .map(|r| {
+                vec![
+                    r.name.clone(),
+                    fmt_j(r.outcome.cost),
+                    if r.outcome.stable() {
+                        "yes".into()
+                    } else {
+                        "no".into()
+                    },
+                    format!("{:.3e}", r.outcome.max_abs_error),
+                ]
+            })
+            .collect(),
+    }
+}
+
+fn claim(statement: &str, thesis: &str, measured: String, holds: bool) -> Claim {
+    Claim {
+        statement: statement.into(),
+        thesis: thesis.into(),
+        measured,
+        holds,
+    }
+}
+
+fn lt(a: Option<f64>, b: Option<f64>) -> bool {
+    matches!((a, b), (Some(x), Some(y)) if x < y) || (a.is_some() && b.is_none())
+}
+
+/// 1. Fixed duty cycles, both plants (thesis figs 2.9–2.11, 3.2–3.4).
+fn fixed_duty(ctx: &Ctx) -> Result<Section> {
+    let id = "fixed";
+    let mut s = Section {
+        id: id.into(),
+        title: "1. Fixed duty cycles interpolate between impedance and admittance".into(),
+        figures_of_thesis: "figs 2.9–2.11 (1-DOF, k_e = 10, 1300, 3200 N/m) and 3.2–3.4 (2-DOF arm, k_e = 10, 1400, 3200 N/m)".into(),
+        text: "Each scenario runs pure impedance control, pure admittance control and the hybrid with fixed duty cycles n = 0.2, 0.4, 0.6, 0.8 against one constant stiffness, with the thesis's nominal uncertainty: model mass 0.8 kg (arm: 0.8/0.9/0.8 of the true masses and inertias), Coulomb and viscous friction, a 2 ms force delay and 1 N force noise. The command is a 0.5 m step from the contact point; the error is measured against the ideal impedance response x_r (eq 2.19) and J = ½∫(x − x_r)² dt over 1 s.".into(),
+        ..Section::default()
+    };
+    let cases = [
+        (
+            "scenarios/fig2_9_mass_ke10.toml",
+            "Fig. 2.9 — 1-DOF, k_e = 10 N/m",
+        ),
+        (
+            "scenarios/fig2_11_mass_ke1300.toml",
+            "Fig. 2.11 — 1-DOF, k_e = 1300 N/m",
+        ),
+        (
+            "scenarios/fig2_10_mass_ke3200.toml",
+            "Fig. 2.10 — 1-DOF, k_e = 3200 N/m",
+        ),
+        (
+            "scenarios/fig3_2_arm_ke10.toml",
+            "Fig. 3.2 — arm, k_e = 10 N/m",
+        ),
+        (
+            "scenarios/fig3_3_arm_ke1400.toml",
+            "Fig. 3.3 — arm, k_e = 1400 N/m",
+        ),
+        (
+            "scenarios/fig3_4_arm_ke3200.toml",
+            "Fig. 3.4 — arm, k_e = 3200 N/m",
+        ),
+    ];
+    let mut res = Vec::new();
+    for (rel, caption) in cases {
+        let (r, figs) = run_scenario(ctx, id, rel, caption)?;
+        s.figures.extend(figs);
+        s.tables.push(cost_table(caption, &r));
+        res.push(r);
+    }
+    let (soft, mid, stiff, arm_soft, arm_mid, arm_stiff) =
+        (&res[0], &res[1], &res[2], &res[3], &res[4], &res[5]);
+    let (ji, ja) = (cost(soft, "impedance"), cost(soft, "admittance"));
+    s.claims.push(claim(
+        "In soft contact (10 N/m) admittance control beats impedance control (§2.7).",
+        "Admittance performs better; friction leaves impedance control a tracking and steady-state error.",
+        format!("J_adm = {} vs J_imp = {}", fmt_j(ja), fmt_j(ji)),
+        lt(ja, ji),
+    ));
+    let hyb: Vec<Option<f64>> = [
+        "hybrid n=0.2",
+        "hybrid n=0.4",
+        "hybrid n=0.6",
+        "hybrid n=0.8",
+    ]
+    .iter()
+    .map(|n| cost(soft, n))
+    .collect();
+    s.claims.push(claim(
+        "In soft contact the hybrid improves as n tends to 1 (§2.7).",
+        "Performance improves as n → 1 in a soft environment.",
+        format!(
+            "J(n = 0.2, 0.4, 0.6, 0.8) = {}",
+            hyb.iter().map(|j| fmt_j(*j)).collect::<Vec<_>>().join(", ")
+        ),
+        hyb.windows(2).all(|w| lt(w[1], w[0])),
+    ));
+    let (ji, ja) = (cost(stiff, "impedance"), cost(stiff, "admittance"));
+    s.claims.push(claim(
+        "In stiff contact (3200 N/m) impedance control beats admittance control (§2.7).",
+        "Admittance deteriorates with large oscillations; impedance stays well damped.",
+        format!("J_imp = {} vs J_adm = {}", fmt_j(ji), fmt_j(ja)),
+        lt(ji, ja),
+    ));
+    let pers = |name: &str| {
+        stiff
+            .iter()
+            .find(|r| r.name == name)
+            .map_or(0.0, |r| persistence(r, 0.5))
+    };
+    let (pa, pi) = (pers("admittance"), pers("impedance"));
+    s.claims.push(claim(
+        "In stiff contact admittance control keeps oscillating while impedance control settles (§2.7).",
+        "Large oscillations for admittance, well damped oscillations for impedance.",
+        format!("RMS of the error over 0.5–1 s relative to its peak: admittance {pa:.2}, impedance {pi:.2}"),
+        pa > 0.3 && pi < 0.15,
+    ));
+    let (ji, ja) = (cost(mid, "impedance"), cost(mid, "admittance"));
+    let (nb, jb) = best_interior(mid);
+    s.claims.push(claim(
+        "At an intermediate stiffness (1300 N/m) some n in (0, 1) beats both pure controllers (§2.7, fig 2.11).",
+        "An appropriate choice of n gives the best performance.",
+        format!("best hybrid n = {nb:.1}: J = {jb:.3e}; impedance {}, admittance {}", fmt_j(ji), fmt_j(ja)),
+        jb < ji.unwrap_or(f64::INFINITY).min(ja.unwrap_or(f64::INFINITY)),
+    ));
+    let (n1, n2, n3) = (best_fixed(soft).0, best_fixed(mid).0, best_fixed(stiff).0);
+    s.claims.push(claim(
+        "The best fixed n decreases as the stiffness rises (§2.7).",
+        "As k_e increases the best n decreases.",
+        format!(
+            "best n among 0, 0.2, …, 1: {n1:.1} at 10 N/m, {n2:.1} at 1300 N/m, {n3:.1} at 3200 N/m"
+        ),
+        n1 > n2 && n2 > n3,
+    ));
+    let (j0, j1) = (cost(arm_soft, "impedance"), cost(arm_soft, "admittance"));
+    s.claims.push(claim(
+        "Arm, soft wall (10 N/m): n = 1 gives a better error than n = 0 (§3.3).",
+        "Better error responses for n = 1 in the soft environment.",
+        format!("J(n = 1) = {} vs J(n = 0) = {}", fmt_j(j1), fmt_j(j0)),
+        lt(j1, j0),
+    ));
+    let (j0, j1) = (cost(arm_stiff, "impedance"), cost(arm_stiff, "admittance"));
+    s.claims.push(claim(
+        "Arm, stiff wall (3200 N/m): n = 0 gives a better error than n = 1 (§3.3).",
+        "Better error responses for n = 0 in the stiff environment.",
+        format!("J(n = 0) = {} vs J(n = 1) = {}", fmt_j(j0), fmt_j(j1)),
+        lt(j0, j1),
+    ));
+    let (ji, ja) = (cost(arm_mid, "impedance"), cost(arm_mid, "admittance"));
+    let (nb, jb) = best_interior(arm_mid);
+    s.claims.push(claim(
+        "Arm, intermediate wall (1400 N/m): the hybrid can do better than both pure controllers (§3.3).",
+        "The hybrid interpolates between admittance and impedance; a proper n improves on both.",
+        format!("best hybrid n = {nb:.1}: J = {jb:.3e}; impedance {}, admittance {}", fmt_j(ji), fmt_j(ja)),
+        jb < ji.unwrap_or(f64::INFINITY).min(ja.unwrap_or(f64::INFINITY)),
+    ));
+    let tang = arm_stiff
+        .iter()
+        .map(|r| {
+            r.trace
+                .column("tangential_error")
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+        })
+        .fold(0.0f64, f64::max);
+    s.claims.push(claim(
+        "Arm, stiff wall: the error along the wall stays around a millimetre (§6.1).",
+        "The maximum error along the wall is around 1 mm, in stiff environments.",
+        format!(
+            "largest |t̂·(p − p_0)| over the runs at 3200 N/m: {:.2} mm",
+            tang * 1e3
+        ),
+        (0.3e-3..3e-3).contains(&tang),
+    ));
+    Ok(s)
+}
+
+/// The results of the runs whose name starts with `prefix`.
+fn named<'a>(results: &'a [RunResult], prefix: &str) -> Option<&'a RunResult> {
+    results.iter().find(|r| r.name.starts_with(prefix))
+}
+
+/// The mean duty of a run over its samples.
+fn mean_duty(r: &RunResult) -> f64 {
+    let d = r.trace.column("duty");
+    d.iter().sum::<f64>() / d.len().max(1) as f64
+}
+
+/// `J` of the run named by `prefix`.
+fn j_of(results: &[RunResult], prefix: &str) -> Option<f64> {
+    named(results, prefix).and_then(|r| r.outcome.cost)
+}
+
+/// Whether the adaptive run beats both pure controllers, with the numbers.
+fn beats_both(results: &[RunResult]) -> (bool, String) {
+    let (a, i, d) = (
+        j_of(results, "adaptive"),
+        j_of(results, "impedance"),
+        j_of(results, "admittance"),
+    );
+    (
+        lt(a, i) && lt(a, d),
+        format!(
+            "adaptive {}, impedance {}, admittance {}",
+            fmt_j(a),
+            fmt_j(i),
+            fmt_j(d)
+        ),
+    )
+}
+
+/// The ratio of the adaptive run's cost to the best fixed n's.
+fn ratio_to_best(results: &[RunResult]) -> Option<f64> {
+    Some(j_of(results, "adaptive")? / j_of(results, "hybrid, best fixed")?)
+}
+
+/// 3. The trained policy against the optimal fixed n and the pure controllers (figs 6.1–6.9).
+fn trained_policy(ctx: &Ctx) -> Result<Section> {
+    let id = "trained";
+    let mut s = Section {
+        id: id.into(),
+        title: "3. The trained adaptive hybrid against fixed controllers".into(),
+        figures_of_thesis: "figs 6.1–6.4 (1-DOF), 6.5–6.8 (arm), 6.9 (joint angles)".into(),
+        text: "The neural policy trained over k_e = 10 … 3210 N/m (weights in weights/) runs against pure impedance, pure admittance, the hybrid with the per-stiffness optimal fixed n read from the map of `impadm sweep`, and the hybrid with the best fixed n found by search for this very run. 700 and 2100 N/m are not in the training set. The duty panel shows n(t) as the network chooses it once per switching period.".into(),
+        ..Section::default()
+    };
+    let mut rows = Vec::new();
+    for plant in ["mass", "arm"] {
+        let figs: &[(u32, &str)] = if plant == "mass" {
+            &[(10, "6.1"), (700, "6.2"), (2100, "6.3"), (3200, "6.4")]
+        } else {
+            &[(10, "6.5"), (700, "6.6"), (2100, "6.7"), (3200, "6.8")]
+        };
+        let label = if plant == "mass" { "1-DOF" } else { "arm" };
+        let mut all_beat = (true, Vec::new());
+        let mut ratios = Vec::new();
+        let mut means = Vec::new();
+        for (ke, fig) in figs {
+            let rel = format!(
+                "scenarios/fig{}_{plant}_neural_ke{ke}.toml",
+                fig.replace('.', "_")
+            );
+            let caption = format!("Fig. {fig} — {label}, k_e = {ke} N/m");
+            let (r, f) = run_scenario_with(ctx, id, &rel, &caption, true)?;
+            s.figures.extend(f);
+            let (b, text) = beats_both(&r);
+            all_beat.0 &= b;
+            all_beat.1.push(format!("{ke} N/m: {text}"));
+            let ratio = ratio_to_best(&r).unwrap_or(f64::INFINITY);
+            ratios.push(format!("{ke} N/m: {ratio:.2}"));
+            let mean = named(&r, "adaptive").map_or(f64::NAN, mean_duty);
+            means.push((*ke, mean));
+            let best = named(&r, "hybrid, best fixed").map_or(String::new(), |x| x.name.clone());
+            rows.push(vec![
+                label.to_string(),
+                ke.to_string(),
+                fmt_j(j_of(&r, "adaptive")),
+                format!("{mean:.2}"),
+                fmt_j(j_of(&r, "hybrid, best fixed")),
+                best.trim_start_matches("hybrid, best fixed n = ")
+                    .to_string(),
+                fmt_j(j_of(&r, "hybrid, optimal n (map)")),
+                fmt_j(j_of(&r, "impedance")),
+                fmt_j(j_of(&r, "admittance")),
+            ]);
+            s.tables.push(cost_table(&caption, &r));
+        }
+        s.claims.push(claim(
+            &format!("{label}: the adaptive hybrid beats both pure controllers at 10, 700, 2100 and 3200 N/m (§6.1)."),
+            "In any case it improves the performance of the pure impedance and admittance control.",
+            all_beat.1.join("; "),
+            all_beat.0,
+        ));
+        let worst = ratios
+            .iter()
+            .filter_map(|t| t.rsplit(": ").next()?.parse::<f64>().ok())
+            .fold(0.0f64, f64::max);
+        s.claims.push(claim(
+            &format!("{label}: the adaptive hybrid is comparable to the best fixed n at each stiffness — within a factor 2 in J (§6.1)."),
+            "An error response comparable to the one with the best fixed n, at the extremes and in the middle of the range.",
+            format!("J_adaptive / J_best fixed n: {}", ratios.join(", ")),
+            worst <= 2.0,
+        ));
+        if plant == "mass" {
+            let falls = means.windows(2).all(|w| w[1].1 <= w[0].1 + 0.05);
+            s.claims.push(claim(
+                "1-DOF: the network's n follows the best fixed n — near 1 in soft contact, lower as k_e rises (§6.1).",
+                "About 1 at 10 N/m, around 0.8 at 700 N/m, … about 0.4 at 3200 N/m.",
+                means.iter().map(|(k, m)| format!("mean n at {k} N/m: {m:.2}")).collect::<Vec<_>>().join(", "),
+                means[0].1 >= 0.8 && falls,
+            ));
+        }
+    }
+    s.tables.insert(
+        0,
+        Table {
+            caption: "Adaptive hybrid vs fixed controllers (J in m² s; step 0 → 0.5 m)".into(),
+            header: [
+                "plant",
+                "k_e (N/m)",
+                "adaptive",
+                "mean n",
+                "best fixed n",
+                "n*",
+                "map n",
+                "impedance",
+                "admittance",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows,
+        },
+    );
+    Ok(s)
+}
+
+/// Runs scenario files that compare the adaptive hybrid with the pure controllers and checks
+/// that it beats both in each; returns the section's claims' evidence.
+fn compare_all(
+    ctx: &Ctx,
+    s: &mut Section,
+    files: &[(&str, &str)],
+    best: bool,
+) -> Result<Vec<(String, Vec<RunResult>)>> {
+    let mut out = Vec::new();
+    for (rel, caption) in files {
+        let (r, f) = run_scenario_with(ctx, &s.id.clone(), rel, caption, best)?;
+        s.figures.extend(f);
+        s.tables.push(cost_table(caption, &r));
+        out.push(((*caption).to_string(), r));
+    }
+    Ok(out)
+}
+
+/// 4. Time-varying stiffness (figs 6.10–6.15).
+fn time_varying(ctx: &Ctx) -> Result<Section> {
+    let mut s = Section {
+        id: "varying".into(),
+        title: "4. Time-varying stiffness".into(),
+        figures_of_thesis: "figs 6.10–6.15".into(),
+        text: "The thesis shows these experiments only as plots, so each profile is defined in a shipped scenario file. (a) scenarios/fig6_10_mass_piecewise.toml: k_e jumps 10 → 3000 → 300 → 2000 N/m every 2 s while the command makes unit steps up and down every second. (b) scenarios/fig6_12_mass_exponential.toml: one unit step; k_e starts stiff (3000 N/m), relaxes exponentially (τ = 0.15 s) to a soft 10 N/m from t = 1 s, then back to 3000 N/m from t = 2.5 s. (c) scenarios/fig6_14_arm_exponential.toml: the arm starts at 4500 N/m (outside the training range), softening exponentially to 300 N/m, with a 0.7 m step (larger than the 0.5 m trained). The map run knows k_e(t) and uses the optimal fixed n of the current stiffness; the adaptive network does not know k_e.".into(),
+        ..Section::default()
+    };
+    let files = [
+        (
+            "scenarios/fig6_10_mass_piecewise.toml",
+            "Figs 6.10–6.11 — 1-DOF, piecewise-constant k_e, unit steps",
+        ),
+        (
+            "scenarios/fig6_12_mass_exponential.toml",
+            "Figs 6.12–6.13 — 1-DOF, exponential k_e, one unit step",
+        ),
+        (
+            "scenarios/fig6_14_arm_exponential.toml",
+            "Figs 6.14–6.15 — arm, from 4500 N/m exponentially softer, 0.7 m step",
+        ),
+    ];
+    let res = compare_all(ctx, &mut s, &files, false)?;
+    for (caption, r) in &res {
+        let (b, text) = beats_both(r);
+        s.claims.push(claim(
+            &format!("{caption}: the adaptive hybrid beats both pure controllers (§6.2)."),
+            "The adaptive system follows the variation, with admittance-like accuracy when soft and impedance-like stability when stiff.",
+            text,
+            b,
+        ));
+    }
+    Ok(s)
+}
+
+/// 5. Robustness: outside the training range and increased uncertainty (figs 6.16–6.20).
+fn robustness(ctx: &Ctx) -> Result<Section> {
+    let mut s = Section {
+        id: "robustness".into(),
+        title: "5. Robustness".into(),
+        figures_of_thesis: "figs 6.16–6.20".into(),
+        text: "Conditions outside the training: a stiffness of 5000 N/m (trained up to 3210 N/m); and increased uncertainty — 1-DOF: delay 2.5 ms, m̂ = 0.7 kg, c_v = 2 N s/m, F_c = 4 N; arm: delay 3 ms, M̂ = 0.7 M, Ĵ = 0.7 J, c_v = 5, τ_c = 2 — at 10, 1200, 2600 and 3200 N/m. The best fixed n is searched for each condition (it knows the condition; the network does not).".into(),
+        ..Section::default()
+    };
+    let mut files: Vec<(String, String)> = vec![(
+        "scenarios/fig6_16_mass_ke5000.toml".into(),
+        "Fig. 6.16 — 1-DOF, k_e = 5000 N/m".into(),
+    )];
+    for (ke, fm, fa) in [
+        (10, "6_17", "6_19"),
+        (1200, "6_17", "6_19"),
+        (2600, "6_18", "6_20"),
+        (3200, "6_18", "6_20"),
+    ] {
+        files.push((
+            format!("scenarios/fig{fm}_mass_uncertain_ke{ke}.toml"),
+            format!(
+                "Fig. {} — 1-DOF, more uncertainty, k_e = {ke} N/m",
+                fm.replace('_', ".")
+            ),
+        ));
+        files.push((
+            format!("scenarios/fig{fa}_arm_uncertain_ke{ke}.toml"),
+            format!(
+                "Fig. {} — arm, more uncertainty, k_e = {ke} N/m",
+                fa.replace('_', ".")
+            ),
+        ));
+    }
+    let refs: Vec<(&str, &str)> = files
+        .iter()
+        .map(|(a, b)| (a.as_str(), b.as_str()))
+        .collect();
+    let res = compare_all(ctx, &mut s, &refs, true)?;
+    let (b, text) = beats_both(&res[0].1);
+    let ratio = ratio_to_best(&res[0].1).unwrap_or(f64::INFINITY);
+    s.claims.push(claim(
+        "1-DOF at 5000 N/m (outside the training range): the adaptive hybrid stays stable and beats both pure controllers (§6.3).",
+        "Good performance even outside the range; slightly worse than the best fixed n, only in the transient.",
+        format!("{text}; J_adaptive / J_best fixed n = {ratio:.2}"),
+        b,
+    ));
+    for plant in ["1-DOF", "arm"] {
+        let cases: Vec<&(String, Vec<RunResult>)> =
+            res[1..].iter().filter(|(c, _)| c.contains(plant)).collect();
+        let all: Vec<(bool, String)> = cases
+            .iter()
+            .map(|(c, r)| {
+                (
+                    beats_both(r).0,
+                    format!(
+                        "{}: {}",
+                        c.rsplit(", ").next().unwrap_or(c),
+                        beats_both(r).1
+                    ),
+                )
+            })
+            .collect();
+        let ratios: Vec<String> = cases
+            .iter()
+            .map(|(c, r)| {
+                format!(
+                    "{}: {:.2}",
+                    c.rsplit("k_e = ").next().unwrap_or(c),
+                    ratio_to_best(r).unwrap_or(f64::INFINITY)
+                )
+            })
+            .collect();
+        s.claims.push(claim(
+            &format!("{plant}, increased uncertainty: the adaptive hybrid beats both pure controllers at 10, 1200, 2600 and 3200 N/m (§6.3)."),
+            "Robust when conditions differ from the training; interpolates between impedance and admittance correctly.",
+            all.iter().map(|(_, t)| t.clone()).collect::<Vec<_>>().join("; "),
+            all.iter().all(|(b, _)| *b),
+        ));
+        let worst = cases
+            .iter()
+            .map(|(_, r)| ratio_to_best(r).unwrap_or(f64::INFINITY))
+            .fold(0.0f64, f64::max);
+        s.claims.push(claim(
+            &format!("{plant}, increased uncertainty: the adaptive hybrid performs similarly to the best fixed n — within a factor 2 in J (§6.3)."),
+            "Performance similar to the optimal fixed n solution; same settling time.",
+            format!("J_adaptive / J_best fixed n at {}", ratios.join(", ")),
+            worst <= 2.0,
+        ));
+    }
+    Ok(s)
+}
+
+/// 6. Specialised training at one known stiffness (fig 6.21).
+fn specialised(ctx: &Ctx) -> Result<Section> {
+    let mut s = Section {
+        id: "specialised".into(),
+        title: "6. Specialised training at a known stiffness".into(),
+        figures_of_thesis: "fig 6.21".into(),
+        text: "A network trained for one known stiffness, 1600 N/m (weights/mass_specialised_1600.json), against the hybrid with the best fixed n for that stiffness and the network trained over the whole range.".into(),
+        ..Section::default()
+    };
+    let res = compare_all(
+        ctx,
+        &mut s,
+        &[(
+            "scenarios/fig6_21_mass_specialised_ke1600.toml",
+            "Fig. 6.21 — 1-DOF, k_e = 1600 N/m",
+        )],
+        true,
+    )?;
+    let r = &res[0].1;
+    let (a, b) = (
+        j_of(r, "adaptive (trained at 1600"),
+        j_of(r, "hybrid, best fixed"),
+    );
+    s.claims.push(claim(
+        "A network trained at the known stiffness (1600 N/m) beats the best fixed n there (§6.4).",
+        "The adaptive hybrid follows the reference better than the optimal fixed n.",
+        format!("specialised {}, best fixed n {}", fmt_j(a), fmt_j(b)),
+        lt(a, b),
+    ));
+    Ok(s)
+}
+
+/// 7. Generalisation to other command profiles (thesis §5.2.1).
+fn command_profiles(ctx: &Ctx) -> Result<Section> {
+    let mut s = Section {
+        id: "profiles".into(),
+        title: "7. Command profiles the policy was not trained on".into(),
+        figures_of_thesis: "§5.2.1 (no figure)".into(),
+        text: "The policies were trained on ±0.5 m steps. Here they face ramps, triangles, trapezoids and larger steps (1 m for the mass; 0.7 m for the arm, whose workspace ends near 1.2 m), at a soft (300 N/m) and a stiff (2500 N/m) environment.".into(),
+        ..Section::default()
+    };
+    let mut files = Vec::new();
+    for plant in ["mass", "arm"] {
+        for ke in [300, 2500] {
+            for p in ["ramp", "triangle", "trapezoid", "step1"] {
+                let label = if plant == "mass" { "1-DOF" } else { "arm" };
+                files.push((
+                    format!("scenarios/profile_{plant}_{p}_ke{ke}.toml"),
+                    format!("{label}, {p}, k_e = {ke} N/m"),
+                ));
+            }
+        }
+    }
+    let refs: Vec<(&str, &str)> = files
+        .iter()
+        .map(|(a, b)| (a.as_str(), b.as_str()))
+        .collect();
+    let res = compare_all(ctx, &mut s, &refs, true)?;
+    for plant in ["1-DOF", "arm"] {
+        let cases: Vec<&(String, Vec<RunResult>)> =
+            res.iter().filter(|(c, _)| c.starts_with(plant)).collect();
+        let ok: Vec<(bool, String)> = cases
+            .iter()
+            .map(|(c, r)| (beats_both(r).0, format!("{c}: {}", beats_both(r).1)))
+            .collect();
+        let held = ok.iter().filter(|(b, _)| *b).count();
+        s.claims.push(claim(
+            &format!("{plant}: the step-trained policy beats both pure controllers on ramp, triangle, trapezoid and larger-step commands (§5.2.1)."),
+            "Training with steps generalises to ramps, triangles and trapezoids.",
+            format!("{held} of {} cases: {}", ok.len(), ok.iter().map(|(_, t)| t.clone()).collect::<Vec<_>>().join("; ")),
+            held == ok.len(),
+        ));
+    }
+    Ok(s)
+}
+
+/// The nominal parameters of both plants.
+pub fn parameter_tables() -> Vec<Table> {
+    let m = impadm::mass::MassSetup::nominal(0.0);
+    let a = impadm::arm::ArmSetup::nominal(0.0);
+    vec![
+        kv_table(
+            "1-DOF (thesis §2.7, SPEC §3)",
+            &[
+                ("m, m̂ (kg)", format!("{}, {}", m.plant.mass, m.model_mass)),
+                (
+                    "c_v (N s/m), F_c (N)",
+                    format!("{}, {}", m.plant.viscous, m.plant.coulomb),
+                ),
+                (
+                    "k_p (N/m), k_v (N s/m)",
+                    format!("{:e}, {}", m.servo.kp, m.servo.kv),
+                ),
+                (
+                    "M_d (kg), D_d (N s/m), K_d (N/m)",
+                    format!(
+                        "{}, {:.3}, {}",
+                        m.target.inertia, m.target.damping, m.target.stiffness
+                    ),
+                ),
+                (
+                    "T, h, δ (s)",
+                    format!(
+                        "{}, {}, {}",
+                        m.sim.timing.sample_period,
+                        m.sim.timing.plant_step(),
+                        m.sim.timing.switching_period()
+                    ),
+                ),
+                (
+                    "T_d (s), σ (N)",
+                    format!("{}, {}", m.sim.sensor.delay, m.sim.sensor.noise),
+                ),
+            ],
+        ),
+        kv_table(
+            "2-DOF arm (thesis §3.3, SPEC §6)",
+            &[
+                (
+                    "M1, M2, m1, m2 (kg)",
+                    format!(
+                        "{}, {}, {}, {}",
+                        a.arm.point_mass_1,
+                        a.arm.point_mass_2,
+                        a.arm.link_mass_1,
+                        a.arm.link_mass_2
+                    ),
+                ),
+                (
+                    "l1, l2 (m); J1, J2 (kg m²)",
+                    format!(
+                        "{}, {}; {}, {}",
+                        a.arm.link_length_1,
+                        a.arm.link_length_2,
+                        a.arm.motor_inertia_1,
+                        a.arm.motor_inertia_2
+                    ),
+                ),
+                ("model: M̂, m̂, Ĵ", "0.8 M, 0.9 m, 0.8 J".into()),
+                (
+                    "joint friction c_v, τ_c",
+                    format!("{}, {}", a.friction.viscous, a.friction.coulomb),
+                ),
+                (
+                    "q(0) (deg), wall angle α (deg)",
+                    format!(
+                        "({:.0}, {:.0}), {:.0}",
+                        a.initial[0].to_degrees(),
+                        a.initial[1].to_degrees(),
+                        a.wall_angle.to_degrees()
+                    ),
+                ),
+                (
+                    "k_p, k_v per joint",
+                    format!("{:e}, {}", a.servo.kp[0], a.servo.kv[0]),
+                ),
+                (
+                    "M_d, D_d, K_d",
+                    format!(
+                        "{}, {:.3}, {}",
+                        a.target.normal.inertia, a.target.normal.damping, a.target.normal.stiffness
+                    ),
+                ),
+            ],
+        ),
+    ]
+}

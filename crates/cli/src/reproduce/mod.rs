@@ -1,0 +1,182 @@
+//! `impadm reproduce`: every experiment of the thesis (SPEC §9) in one command, into an HTML
+//! report with the thesis's stated outcome next to what we measure.
+
+mod experiments;
+mod report;
+
+use crate::output::Staging;
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use report::{Report, Section, Table};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `impadm reproduce`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Output folder for the report (`index.html` and one folder per section).
+    #[arg(long, short, value_name = "DIR", default_value = "report")]
+    pub out: PathBuf,
+    /// Coarse grids and short runs: every section, in well under a minute (what CI runs).
+    #[arg(long)]
+    pub quick: bool,
+    /// The folder holding `scenarios/`, `weights/` and `maps/` [default: found from the current
+    /// folder upwards, else the source tree impadm was built from].
+    #[arg(long, value_name = "DIR")]
+    pub data: Option<PathBuf>,
+    /// Print nothing but errors (no progress bar).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// What every experiment sees.
+pub struct Ctx {
+    /// The data folder (scenarios, weights, maps).
+    pub data: PathBuf,
+    /// The staging folder the report is written into.
+    pub root: PathBuf,
+    /// Coarse mode.
+    pub quick: bool,
+}
+
+impl Ctx {
+    /// A path inside the data folder.
+    pub fn data(&self, rel: &str) -> PathBuf {
+        self.data.join(rel)
+    }
+
+    /// A section's output folder (created).
+    pub fn section_dir(&self, id: &str) -> Result<PathBuf> {
+        let d = self.root.join(id);
+        std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
+        Ok(d)
+    }
+}
+
+fn find_data(explicit: Option<&Path>) -> Result<PathBuf> {
+    let ok = |p: &Path| p.join("scenarios").is_dir() && p.join("weights").is_dir();
+    if let Some(p) = explicit {
+        if ok(p) {
+            return Ok(p.to_path_buf());
+        }
+        bail!(
+            "--data {}: no scenarios/ and weights/ folders there",
+            p.display()
+        );
+    }
+    let mut dir = std::env::current_dir().ok();
+    while let Some(d) = dir {
+        if ok(&d) {
+            return Ok(d);
+        }
+        dir = d.parent().map(Path::to_path_buf);
+    }
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    if ok(&built) {
+        return Ok(built);
+    }
+    bail!(
+        "cannot find the scenarios/ and weights/ folders; run from the impadm source tree or pass --data DIR"
+    )
+}
+
+/// `YYYY-MM-DD HH:MM UTC` of now.
+fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02} UTC",
+        rem / 3600,
+        (rem % 3600) / 60
+    )
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let data = find_data(args.data.as_deref())?;
+    let staging = Staging::new(&args.out)?;
+    let ctx = Ctx {
+        data: data.clone(),
+        root: staging.dir().to_path_buf(),
+        quick: args.quick,
+    };
+    let list = experiments::all();
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(list.len() as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}")
+            .expect("a valid template"),
+    );
+    let started = Instant::now();
+    let mut sections: Vec<Section> = Vec::new();
+    for (name, f) in list {
+        bar.set_message(name);
+        let s = f(&ctx).with_context(|| format!("experiment \"{name}\""))?;
+        sections.push(s);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let report = Report {
+        title: "impadm — reproduction of the adaptive hybrid impedance/admittance thesis".into(),
+        provenance: vec![
+            ("impadm version".into(), env!("CARGO_PKG_VERSION").into()),
+            ("generated".into(), utc_now()),
+            ("command".into(), std::env::args().collect::<Vec<_>>().join(" ")),
+            ("mode".into(), if args.quick { "quick (coarse grids)".into() } else { "full".into() }),
+            ("policies".into(), "shipped weights in weights/ (see their provenance)".into()),
+            ("seeds".into(), "each scenario file states its seed; noise streams are ChaCha8 seeded per run (docs/DECISIONS.md)".into()),
+            ("data".into(), data.display().to_string()),
+            ("wall time".into(), format!("{:.1} s", started.elapsed().as_secs_f64())),
+        ],
+        parameters: experiments::parameter_tables(),
+        sections,
+    };
+    std::fs::write(ctx.root.join("index.html"), report::render(&report))
+        .context("cannot write index.html")?;
+    std::fs::write(
+        ctx.root.join("report.json"),
+        serde_json::to_string_pretty(&report)? + "\n",
+    )
+    .context("cannot write report.json")?;
+    let dir = staging.commit()?;
+    if !args.quiet {
+        let total: usize = report.sections.iter().map(|s| s.claims.len()).sum();
+        let held = report
+            .sections
+            .iter()
+            .flat_map(|s| &s.claims)
+            .filter(|c| c.holds)
+            .count();
+        println!(
+            "{held} of {total} claims hold; report: {}",
+            dir.join("index.html").display()
+        );
+    }
+    Ok(())
+}
+
+/// A two-column table from pairs.
+pub fn kv_table(caption: &str, rows: &[(&str, String)]) -> Table {
+    Table {
+        caption: caption.into(),
+        header: vec!["parameter".into(), "value".into()],
+        rows: rows
+            .iter()
+            .map(|(k, v)| vec![(*k).to_string(), v.clone()])
+            .collect(),
+    }
+}
