@@ -1,0 +1,108 @@
+//! The controller in a 1 kHz control loop, as a robot's control computer would run it.
+//!
+//! The controller object is the one the simulator uses: measurements in, command out, no
+//! allocation, no knowledge of the plant. Here the "robot" behind the `RobotIo` trait is a
+//! simulated 1-DOF mass (swap in your drive's API); the loop keeps a fixed 1 ms period with an
+//! absolute deadline and reports its worst-case computation time.
+//!
+//! Run: `cargo run --release -p impadm --example deploy_loop`
+
+use impadm::control::Controller;
+use impadm::mass::{MassIo, MassKinematics, MassPlant, MassSetup};
+use impadm::plant::{Command, Input, IoCommand, Plant};
+use impadm::policy::FixedDuty;
+use impadm::profile::{CommandProfile, Ref1};
+use std::time::{Duration, Instant};
+
+/// What a robot's drive offers the control loop.
+trait RobotIo {
+    /// Joint/Cartesian position and velocity, and the force-sensor reading.
+    fn read(&mut self) -> (MassKinematics, f64);
+    /// Hands the drive a force (torque mode) or a set-point with its rate (position mode).
+    fn write(&mut self, command: IoCommand<MassIo>);
+}
+
+/// A stand-in robot: the 1-DOF plant integrated for one sample per `write`.
+struct SimulatedRobot {
+    plant: MassPlant,
+    state: nalgebra::Vector2<f64>,
+    t: f64,
+    h: f64,
+    substeps: u32,
+}
+
+impl RobotIo for SimulatedRobot {
+    fn read(&mut self) -> (MassKinematics, f64) {
+        (
+            self.plant.kinematics(&self.state),
+            self.plant.contact_force(self.t, &self.state),
+        )
+    }
+
+    fn write(&mut self, command: IoCommand<MassIo>) {
+        let t_k = self.t;
+        for s in 0..self.substeps {
+            let ts = t_k + f64::from(s) * self.h;
+            self.state = impadm::integrate::rk4(
+                |t, x| self.plant.deriv(t, x, &command, t_k),
+                ts,
+                &self.state,
+                self.h,
+            );
+        }
+        self.t += self.h * f64::from(self.substeps);
+    }
+}
+
+fn main() {
+    let setup = MassSetup::nominal(1300.0);
+    let mut robot = SimulatedRobot {
+        plant: setup.plant(),
+        state: nalgebra::Vector2::zeros(),
+        t: 0.0,
+        h: setup.sim.timing.plant_step(),
+        substeps: setup.sim.timing.substeps,
+    };
+    let mut controller = impadm::control::Hybrid::new(
+        setup.laws(),
+        FixedDuty(0.6),
+        setup.sim.timing.period_samples,
+    );
+    let trajectory = CommandProfile::step(0.5);
+    let period = Duration::from_millis(1);
+    let start = Instant::now();
+    let mut worst = Duration::ZERO;
+    let mut last = (0.0, Ref1::default());
+    for k in 0..300u32 {
+        let deadline = start + period * k;
+        while Instant::now() < deadline {
+            std::hint::spin_loop();
+        }
+        let tick = Instant::now();
+        let t = f64::from(k) * 1e-3;
+        let (kin, force) = robot.read();
+        let reference = trajectory.eval(t);
+        let command = controller
+            .update(&Input {
+                t,
+                kin,
+                force,
+                reference,
+            })
+            .expect("the 1-DOF laws cannot fail");
+        worst = worst.max(tick.elapsed());
+        robot.write(command);
+        last = (kin.x, reference);
+        if k % 50 == 0 {
+            let what = match command {
+                Command::Effort(f) => format!("force {f:8.3} N"),
+                Command::Setpoint(sp) => format!("set-point {:.5} m", sp.x),
+            };
+            println!("t = {t:.3} s  x = {:.5} m  {what}", kin.x);
+        }
+    }
+    println!(
+        "final x = {:.5} m for x_0 = {} m; worst controller update {:?}",
+        last.0, last.1.pos, worst
+    );
+}
