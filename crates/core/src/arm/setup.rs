@@ -3,11 +3,9 @@
 use super::{
     ArmIo, ArmLaws, ArmParams, ArmPlant, ArmServo, ArmTarget, JointFriction, SINGULAR_DET, Wall,
 };
-use crate::control::{
-    AdmittanceControl, Controller, ControllerKind, ControllerSpec, Hybrid, ImpedanceControl,
-};
+use crate::control::{AnyController, Controller, ControllerKind, ControllerSpec, Hybrid};
 use crate::error::{ParamError, finite};
-use crate::policy::{DutyPolicy, Policy};
+use crate::policy::DutyPolicy;
 use crate::profile::{CommandProfile, Stiffness};
 use crate::sim::{Observer, Outcome, SimConfig, Task, simulate};
 use nalgebra::Vector2;
@@ -147,39 +145,17 @@ impl ArmSetup {
         self.run_spec(&kind.into(), observer)
     }
 
-    /// Runs any controller with an observer, after validating the setup and the policy (a duty
-    /// in [0, 1]; a network with the arm's six inputs).
+    /// Runs any controller with an observer, after validating the setup and the policy (a
+    /// duty in [0, 1]; a network with this plant's inputs: x, ẋ, F_x, y, ẏ, F_y).
     pub fn run_spec<O: Observer<ArmPlant>>(
         &self,
         spec: &ControllerSpec,
         observer: &mut O,
     ) -> Result<Outcome, ParamError> {
         self.validate()?;
-        match spec {
-            ControllerSpec::Hybrid(Policy::Fixed(d)) if !(0.0..=1.0).contains(&d.0) => {
-                return Err(ParamError::new(
-                    "controller.duty",
-                    d.0,
-                    "must lie in [0, 1]",
-                ));
-            }
-            ControllerSpec::Hybrid(Policy::Neural(net)) if net.inputs() != 6 => {
-                return Err(ParamError::new(
-                    "controller.weights",
-                    net.inputs() as f64,
-                    "inputs: the arm's network has 6 inputs (x, ẋ, F_x, y, ẏ, F_y)",
-                ));
-            }
-            _ => {}
-        }
-        let laws = self.laws();
-        Ok(match spec {
-            ControllerSpec::Impedance => self.run_with(&mut ImpedanceControl::new(laws), observer),
-            ControllerSpec::Admittance => {
-                self.run_with(&mut AdmittanceControl::new(laws), observer)
-            }
-            ControllerSpec::Hybrid(policy) => self.run_hybrid(policy.clone(), observer),
-        })
+        let period = self.sim.timing.period_samples;
+        let mut c = AnyController::new(self.laws(), spec, period, "x, ẋ, F_x, y, ẏ, F_y")?;
+        Ok(self.run_with(&mut c, observer))
     }
 
     /// Runs the hybrid with duty policy `policy` (no validation: for inner loops).

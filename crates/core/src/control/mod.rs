@@ -207,3 +207,88 @@ impl ControllerSpec {
         }
     }
 }
+
+/// Any of the three controllers over the same laws, built from a [`ControllerSpec`]: one
+/// branch per sample on the variant, so a scenario's controller is chosen at run time without
+/// dynamic dispatch.
+#[derive(Clone)]
+#[allow(clippy::large_enum_variant)] // one per run
+pub enum AnyController<L: SwitchedLaws<I>, I: Interface> {
+    /// Pure impedance.
+    Impedance(ImpedanceControl<L>),
+    /// Pure admittance.
+    Admittance(AdmittanceControl<L, I>),
+    /// The hybrid with any policy.
+    Hybrid(Hybrid<L, I, crate::policy::Policy>),
+}
+
+impl<I: Interface, L: SwitchedLaws<I>> AnyController<L, I> {
+    /// The controller `spec` names, over `laws`, switching every `period_samples` samples.
+    /// Checks the policy: a fixed duty in [0, 1]; a network whose input count is the laws'
+    /// feature count (`inputs`, named `input_names` in the message).
+    pub fn new(
+        laws: L,
+        spec: &ControllerSpec,
+        period_samples: u32,
+        input_names: &str,
+    ) -> Result<Self, crate::ParamError> {
+        use crate::policy::Policy;
+        let inputs = input_names.split(',').count();
+        match spec {
+            ControllerSpec::Hybrid(Policy::Fixed(d)) if !(0.0..=1.0).contains(&d.0) => {
+                return Err(crate::ParamError::new(
+                    "controller.duty",
+                    d.0,
+                    "must lie in [0, 1]",
+                ));
+            }
+            ControllerSpec::Hybrid(Policy::Neural(net)) if net.inputs() != inputs => {
+                return Err(crate::ParamError::new(
+                    "controller.weights",
+                    net.inputs() as f64,
+                    format!("inputs: this plant's network has {inputs} inputs ({input_names})"),
+                ));
+            }
+            _ => {}
+        }
+        Ok(match spec {
+            ControllerSpec::Impedance => AnyController::Impedance(ImpedanceControl::new(laws)),
+            ControllerSpec::Admittance => AnyController::Admittance(AdmittanceControl::new(laws)),
+            ControllerSpec::Hybrid(p) => {
+                AnyController::Hybrid(Hybrid::new(laws, p.clone(), period_samples))
+            }
+        })
+    }
+}
+
+impl<I: Interface, L: SwitchedLaws<I>> Controller<I> for AnyController<L, I> {
+    #[inline]
+    fn update(&mut self, input: &IoInput<I>) -> Result<IoCommand<I>, ControlError> {
+        match self {
+            AnyController::Impedance(c) => c.update(input),
+            AnyController::Admittance(c) => c.update(input),
+            AnyController::Hybrid(c) => c.update(input),
+        }
+    }
+    fn phase(&self) -> Phase {
+        match self {
+            AnyController::Impedance(c) => c.phase(),
+            AnyController::Admittance(c) => c.phase(),
+            AnyController::Hybrid(c) => c.phase(),
+        }
+    }
+    fn duty(&self) -> f64 {
+        match self {
+            AnyController::Impedance(c) => c.duty(),
+            AnyController::Admittance(c) => c.duty(),
+            AnyController::Hybrid(c) => c.duty(),
+        }
+    }
+    fn reset(&mut self) {
+        match self {
+            AnyController::Impedance(c) => c.reset(),
+            AnyController::Admittance(c) => c.reset(),
+            AnyController::Hybrid(c) => c.reset(),
+        }
+    }
+}

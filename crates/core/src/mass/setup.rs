@@ -1,11 +1,9 @@
 //! Every parameter of a 1-DOF run in one value.
 
 use super::{MassIo, MassLaws, MassParams, MassPlant, ServoGains};
-use crate::control::{
-    AdmittanceControl, Controller, ControllerKind, ControllerSpec, Hybrid, ImpedanceControl,
-};
+use crate::control::{AnyController, Controller, ControllerKind, ControllerSpec, Hybrid};
 use crate::error::{ParamError, positive};
-use crate::policy::{DutyPolicy, Policy};
+use crate::policy::DutyPolicy;
 use crate::profile::{CommandProfile, Stiffness};
 use crate::sim::{Observer, Outcome, SimConfig, Task, simulate};
 use crate::target::TargetImpedance;
@@ -113,50 +111,16 @@ impl MassSetup {
     }
 
     /// Runs any controller with an observer, after validating the setup and the policy (a
-    /// duty in [0, 1]; a network with the 1-DOF's three inputs).
+    /// duty in [0, 1]; a network with this plant's inputs: x, ẋ, F̃).
     pub fn run_spec<O: Observer<MassPlant>>(
         &self,
         spec: &ControllerSpec,
         observer: &mut O,
     ) -> Result<Outcome, ParamError> {
         self.validate()?;
-        match spec {
-            ControllerSpec::Hybrid(Policy::Fixed(d)) if !(0.0..=1.0).contains(&d.0) => {
-                return Err(ParamError::new(
-                    "controller.duty",
-                    d.0,
-                    "must lie in [0, 1]",
-                ));
-            }
-            ControllerSpec::Hybrid(Policy::Neural(net)) if net.inputs() != 3 => {
-                return Err(ParamError::new(
-                    "controller.weights",
-                    net.inputs() as f64,
-                    "inputs: the 1-DOF network has 3 inputs (x, ẋ, F̃)",
-                ));
-            }
-            _ => {}
-        }
-        let plant = self.plant();
-        let task = self.task();
-        let laws = self.laws();
-        Ok(match spec {
-            ControllerSpec::Impedance => simulate(
-                &plant,
-                &mut ImpedanceControl::new(laws),
-                &task,
-                &self.sim,
-                observer,
-            ),
-            ControllerSpec::Admittance => simulate(
-                &plant,
-                &mut AdmittanceControl::new(laws),
-                &task,
-                &self.sim,
-                observer,
-            ),
-            ControllerSpec::Hybrid(policy) => self.run_hybrid(policy.clone(), observer),
-        })
+        let period = self.sim.timing.period_samples;
+        let mut c = AnyController::new(self.laws(), spec, period, "x, ẋ, F̃")?;
+        Ok(self.run_with(&mut c, observer))
     }
 
     /// Runs the hybrid with duty policy `policy` (no validation: for inner loops).
