@@ -3,6 +3,7 @@
 
 mod output;
 mod simulate;
+mod sweep;
 mod trace;
 
 use clap::{Parser, Subcommand};
@@ -31,12 +32,27 @@ enum Command {
     /// `error.svg` (the deviation from the ideal trajectory, all runs overlaid). Output is staged
     /// and moved into DIR only when complete.
     Simulate(simulate::Args),
+    /// Run a scenario over a grid of key values, in parallel; find the optimal fixed n.
+    ///
+    /// Every grid point sets the grid keys (as --set would) and runs all the scenario's runs; its
+    /// cost is the sum of their J = ½∫(x − x_r)² dt, or inf if any run diverged. Writes into DIR
+    /// (default `results/<scenario stem>`): `points.csv` (one row per point: the grid values,
+    /// `cost`, `stable`, `cost_<run>` per run), `summary.json` (grid, counts, threads, times,
+    /// version) and, for a grid of exactly environment.stiffness × controller.duty, `optimal.csv`
+    /// (`stiffness,duty,cost`: the least-cost duty per stiffness, the smaller on a tie; usable as
+    /// `[controller] map = "optimal.csv"`), `cost_map.png/.svg` (J over k_e and n, thesis fig 4.7)
+    /// and `optimal_duty.png/.svg` (fig 5.8). Results are identical for any thread count.
+    ///
+    /// Example (thesis §4.3): impadm sweep scenarios/sweep_mass_steps.toml
+    /// --grid environment.stiffness=10:3210:10 --grid controller.duty=0:1:0.05
+    Sweep(sweep::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

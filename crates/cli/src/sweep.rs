@@ -1,0 +1,435 @@
+//! `impadm sweep`: a scenario over a grid of key values, in parallel; the cost of every point and,
+//! for a stiffness × duty grid, the optimal fixed duty per stiffness (thesis §4.3).
+
+mod grid;
+mod optimal;
+
+use crate::output::Staging;
+use anyhow::{Context, Result, anyhow, bail};
+use grid::{Axis, Grid};
+use impadm::control::ControllerSpec;
+use impadm::policy::Policy;
+use impadm::sim::Outcome;
+use impadm_scenario::{Override, Scenario, Setup, load_str_at};
+use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use optimal::{CostMap, Optimum, ascending};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The grid keys that make a stiffness × duty grid.
+const STIFFNESS: &str = "environment.stiffness";
+const DUTY: &str = "controller.duty";
+
+/// Arguments of `impadm sweep`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file (TOML; see docs/SCENARIO.md). Every grid point runs all its runs; the
+    /// point's cost is the sum of their J.
+    #[arg(value_name = "SCENARIO")]
+    pub scenario: PathBuf,
+    /// A grid axis: `KEY=START:STOP:STEP` (inclusive, e.g. `controller.duty=0:1:0.05` is 21
+    /// values) or a list `KEY=v1,v2,…` of numbers or words (e.g.
+    /// `controller.kind=impedance,admittance`). KEY is any scenario key, as for --set
+    /// (`runs.<name>.KEY` for one run). Repeatable; the grid is the product of the axes, the
+    /// first varying slowest.
+    #[arg(long = "grid", value_name = "KEY=START:STOP:STEP", required = true)]
+    pub grid: Vec<String>,
+    /// Output folder [default: results/<file stem>].
+    #[arg(long, short, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Override a scenario key at every point, e.g. `--set sensor.noise=0` (as for simulate; it
+    /// must not name a grid key). Repeatable; applied in order, before the grid's values.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Worker threads [default: all cores, or RAYON_NUM_THREADS]. Results do not depend on it.
+    #[arg(long, short = 'j', value_name = "N")]
+    pub threads: Option<usize>,
+    /// Print nothing but errors (no progress bar, no table).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// One grid point's result.
+struct PointResult {
+    /// Each run's outcome, in scenario order.
+    outcomes: Vec<Outcome>,
+}
+
+impl PointResult {
+    /// Whether every run finished.
+    fn stable(&self) -> bool {
+        self.outcomes.iter().all(|o| o.stable() && o.cost.is_some())
+    }
+
+    /// `J` summed over the runs in scenario order, `+∞` if any run did not finish.
+    fn cost(&self) -> f64 {
+        if self.stable() {
+            self.outcomes.iter().filter_map(|o| o.cost).sum()
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// Runs every run of one point with no observer.
+fn run_point(scenario: &Scenario) -> Result<PointResult> {
+    let outcomes = scenario
+        .runs
+        .iter()
+        .map(|run| {
+            let outcome = match &run.setup {
+                Setup::Mass(s) => s.run_spec(&run.controller, &mut ()),
+                Setup::Arm(s) => s.run_spec(&run.controller, &mut ()),
+            };
+            outcome.with_context(|| format!("run \"{}\"", run.name))
+        })
+        .collect::<Result<_>>()?;
+    Ok(PointResult { outcomes })
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let started = Instant::now();
+    // Everything is checked before anything runs or is written.
+    let axes = args
+        .grid
+        .iter()
+        .map(|g| Axis::parse(g))
+        .collect::<Result<Vec<_>>>()?;
+    let grid = Grid::new(axes)?;
+    let sets = args
+        .set
+        .iter()
+        .map(|s| Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    for s in &sets {
+        if let Some(a) = grid.axes.iter().find(|a| a.same_key(s)) {
+            bail!("--set {}: the key is swept by --grid {}", s.arg, a.arg);
+        }
+    }
+    if args.threads == Some(0) {
+        bail!("--threads must be at least 1");
+    }
+    let path = &args.scenario;
+    if !path.is_file() {
+        bail!("cannot read scenario {}: no such file", path.display());
+    }
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario {}", path.display()))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    let threads = pool.current_num_threads();
+
+    // Resolve every point; the first bad one (in grid order) is reported.
+    let resolved: Vec<Result<Scenario, _>> = pool.install(|| {
+        (0..grid.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut o = sets.clone();
+                o.extend(grid.overrides(i));
+                load_str_at(&text, &o, base)
+            })
+            .collect()
+    });
+    let points = resolved
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            r.map_err(|e| {
+                anyhow!(e).context(format!(
+                    "in scenario {}, at grid point {} of {} ({})",
+                    path.display(),
+                    i + 1,
+                    grid.len(),
+                    grid.describe(i)
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    check_duty_axis(&grid, &points[0])?;
+    let run_names = run_names(&points);
+
+    // Simulate in parallel; each run's noise comes from its own seed, not from thread order.
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(points.len() as u64).with_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} {wide_bar} {pos}/{len} points, ETA {eta}",
+            )
+            .expect("a valid template"),
+        )
+    };
+    let sim_started = Instant::now();
+    let results: Vec<Result<PointResult>> = pool.install(|| {
+        points
+            .par_iter()
+            .map(run_point)
+            .progress_with(bar.clone())
+            .collect()
+    });
+    bar.finish_and_clear();
+    let sim_time = sim_started.elapsed().as_secs_f64();
+    let results = results
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| r.with_context(|| format!("at grid point {} ({})", i + 1, grid.describe(i))))
+        .collect::<Result<Vec<_>>>()?;
+
+    let stem = path
+        .file_stem()
+        .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned());
+    let title = points[0].title.clone().unwrap_or_else(|| stem.clone());
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&stem));
+    let optimum = stiffness_duty(&grid, &results);
+    let runs = results.len() * run_names.len();
+    let summary = Summary {
+        impadm_version: env!("CARGO_PKG_VERSION"),
+        scenario: path.display().to_string(),
+        title: title.clone(),
+        plant: points[0]
+            .runs
+            .first()
+            .map(|r| r.resolved.plant)
+            .unwrap_or_default(),
+        runs: run_names.clone(),
+        grid: grid
+            .axes
+            .iter()
+            .map(|a| AxisSummary {
+                key: a.key.clone(),
+                arg: a.arg.clone(),
+                count: a.len(),
+                values: a.labels.clone(),
+            })
+            .collect(),
+        set: args.set.clone(),
+        points: results.len(),
+        stable_points: results.iter().filter(|r| r.stable()).count(),
+        unstable_points: results.iter().filter(|r| !r.stable()).count(),
+        runs_simulated: runs,
+        threads,
+        simulation_time_s: sim_time,
+        wall_time_s: 0.0,
+        runs_per_second: runs as f64 / sim_time.max(1e-9),
+        optimal: optimum.as_ref().map(|(_, rows, none)| OptimalSummary {
+            file: (!rows.is_empty()).then(|| "optimal.csv".into()),
+            stiffnesses: rows.len(),
+            stiffnesses_without_a_stable_duty: none.clone(),
+            tie_break: "the smaller duty",
+        }),
+    };
+
+    let staging = Staging::new(&out)?;
+    staging.write("points.csv", points_csv(&grid, &run_names, &results))?;
+    if let Some((map, rows, _)) = &optimum {
+        if !rows.is_empty() {
+            staging.write("optimal.csv", optimal::optimal_csv(rows))?;
+        }
+        optimal::save_cost_map(
+            &title,
+            map,
+            rows,
+            &staging.path("cost_map.png"),
+            &staging.path("cost_map.svg"),
+        )?;
+        optimal::save_optimal_curve(
+            &title,
+            rows,
+            &staging.path("optimal_duty.png"),
+            &staging.path("optimal_duty.svg"),
+        )?;
+    }
+    let summary = Summary {
+        wall_time_s: started.elapsed().as_secs_f64(),
+        ..summary
+    };
+    staging.write(
+        "summary.json",
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )?;
+    let dir = staging.commit()?;
+    if !args.quiet {
+        print_report(&summary, optimum.as_ref().map(|(_, r, n)| (&r[..], &n[..])));
+        println!("wrote {}", dir.display());
+    }
+    Ok(())
+}
+
+/// A duty axis must reach every run: a pure controller would ignore the duty silently.
+fn check_duty_axis(grid: &Grid, first: &Scenario) -> Result<()> {
+    for a in &grid.axes {
+        let (path, one_run) = a.path();
+        if one_run || path != ["controller", "duty"] {
+            continue;
+        }
+        for r in &first.runs {
+            if !matches!(r.controller, ControllerSpec::Hybrid(Policy::Fixed(_))) {
+                bail!(
+                    "--grid {}: run \"{}\" is {}, not a hybrid with a fixed duty, so the duty would have no effect",
+                    a.arg,
+                    r.name,
+                    r.controller.label()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The runs' names, as in the first point; `run<i>` if they change across the grid (a run
+/// named after its controller).
+fn run_names(points: &[Scenario]) -> Vec<String> {
+    let names: Vec<String> = points[0].runs.iter().map(|r| r.name.clone()).collect();
+    let same = points.iter().all(|p| {
+        p.runs.len() == names.len() && p.runs.iter().zip(&names).all(|(r, n)| &r.name == n)
+    });
+    if same {
+        names
+    } else {
+        (0..names.len()).map(|i| format!("run{i}")).collect()
+    }
+}
+
+/// The cost map and its optimum, if the grid is exactly stiffness × duty with numbers.
+fn stiffness_duty(
+    grid: &Grid,
+    results: &[PointResult],
+) -> Option<(CostMap, Vec<Optimum>, Vec<f64>)> {
+    if grid.axes.len() != 2 {
+        return None;
+    }
+    let find = |key: &str| grid.axes.iter().position(|a| a.key == key);
+    let (ak, an) = (find(STIFFNESS)?, find(DUTY)?);
+    let (ks, ns) = (grid.axes[ak].numbers()?, grid.axes[an].numbers()?);
+    let (ok, on) = (ascending(&ks), ascending(&ns));
+    // rank[i] = position of value i in ascending order
+    let rank = |order: &[usize]| {
+        let mut r = vec![0; order.len()];
+        for (pos, &i) in order.iter().enumerate() {
+            r[i] = pos;
+        }
+        r
+    };
+    let (rk, rn) = (rank(&ok), rank(&on));
+    let mut cost = vec![vec![f64::INFINITY; ks.len()]; ns.len()];
+    for (i, r) in results.iter().enumerate() {
+        let c = grid.coords(i);
+        cost[rn[c[an]]][rk[c[ak]]] = r.cost();
+    }
+    let map = CostMap {
+        stiffness: ok.iter().map(|&i| ks[i]).collect(),
+        duty: on.iter().map(|&i| ns[i]).collect(),
+        cost,
+    };
+    let (rows, none) = map.optimal();
+    Some((map, rows, none))
+}
+
+/// A number for the CSV: shortest round-trip form, `inf` for a diverged run.
+fn num(v: Option<f64>) -> String {
+    match v {
+        Some(c) if c.is_finite() => format!("{c:e}"),
+        _ => "inf".into(),
+    }
+}
+
+/// `points.csv`: the grid values, `cost`, `stable`, then `cost_<run>` per run.
+fn points_csv(grid: &Grid, run_names: &[String], results: &[PointResult]) -> Vec<u8> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = grid.axes.iter().map(|a| a.key.clone()).collect();
+    header.extend(["cost".to_string(), "stable".to_string()]);
+    header.extend(run_names.iter().map(|n| format!("cost_{n}")));
+    w.write_record(&header).expect("writing to memory");
+    for (i, r) in results.iter().enumerate() {
+        let mut rec: Vec<String> = grid
+            .coords(i)
+            .iter()
+            .zip(&grid.axes)
+            .map(|(&j, a)| a.labels[j].clone())
+            .collect();
+        rec.push(num(Some(r.cost())));
+        rec.push(r.stable().to_string());
+        rec.extend(
+            r.outcomes
+                .iter()
+                .map(|o| num(o.cost.filter(|_| o.stable()))),
+        );
+        w.write_record(&rec).expect("writing to memory");
+    }
+    w.into_inner().expect("writing to memory")
+}
+
+#[derive(Serialize)]
+struct AxisSummary {
+    key: String,
+    arg: String,
+    count: usize,
+    values: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct OptimalSummary {
+    file: Option<String>,
+    stiffnesses: usize,
+    stiffnesses_without_a_stable_duty: Vec<f64>,
+    tie_break: &'static str,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    impadm_version: &'static str,
+    scenario: String,
+    title: String,
+    plant: impadm_scenario::PlantKind,
+    /// The runs of every point, whose J add up to its cost.
+    runs: Vec<String>,
+    grid: Vec<AxisSummary>,
+    set: Vec<String>,
+    points: usize,
+    stable_points: usize,
+    unstable_points: usize,
+    runs_simulated: usize,
+    threads: usize,
+    /// Seconds spent simulating.
+    simulation_time_s: f64,
+    /// Seconds from start to the written results.
+    wall_time_s: f64,
+    runs_per_second: f64,
+    optimal: Option<OptimalSummary>,
+}
+
+fn print_report(s: &Summary, optimum: Option<(&[Optimum], &[f64])>) {
+    println!("{}", s.title);
+    println!(
+        "  {} points × {} runs in {:.2} s on {} threads ({:.0} runs/s); {} unstable points",
+        s.points,
+        s.runs.len(),
+        s.simulation_time_s,
+        s.threads,
+        s.runs_per_second,
+        s.unstable_points
+    );
+    let Some((rows, none)) = optimum else {
+        return;
+    };
+    println!("  optimal fixed n per stiffness (J summed over the runs):");
+    println!("  {:>12} {:>6} {:>12}", "k_e (N/m)", "n*", "J* (m^2 s)");
+    // At most about 20 rows on screen; optimal.csv holds them all.
+    let stride = rows.len().div_ceil(20).max(1);
+    for (i, r) in rows.iter().enumerate() {
+        if i % stride == 0 || i + 1 == rows.len() {
+            println!("  {:>12} {:>6} {:>12.4e}", r.stiffness, r.duty, r.cost);
+        }
+    }
+    if !none.is_empty() {
+        println!("  no stable duty at k_e = {none:?} N/m (left out of optimal.csv)");
+    }
+}
