@@ -409,7 +409,7 @@ struct Summary {
 fn print_report(s: &Summary, optimum: Option<(&[Optimum], &[f64])>) {
     println!("{}", s.title);
     println!(
-        "  {} points × {} runs in {:.2} s on {} threads ({:.0} runs/s); {} unstable points",
+        "  {} points × {} runs in {:.2} s on {} threads ({:.0} runs/s); unstable points: {}",
         s.points,
         s.runs.len(),
         s.simulation_time_s,

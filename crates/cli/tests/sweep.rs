@@ -247,6 +247,53 @@ fn the_shipped_maps_are_the_sweeps_optimum() {
     }
 }
 
+/// An unstable point costs `inf`; a stiffness without a stable duty is left out of the map.
+#[test]
+fn unstable_points_cost_inf_and_stay_out_of_the_map() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scenario("sweep_mass_steps.toml");
+    // With a bound of 0.46 m, admittance's overshoot at 10 N/m (x ≈ 0.47 m) counts as divergence.
+    let bound = ["--set", "divergence_bound=0.46"];
+    let out = tmp.path().join("a");
+    let grid = [
+        "--grid",
+        "environment.stiffness=10,3200",
+        "--grid",
+        "controller.duty=0,1",
+    ];
+    sweep_ok(&s, &out, &[&grid[..], &bound].concat());
+    let points = read(&out.join("points.csv"));
+    let row = points.lines().find(|l| l.starts_with("10,1,")).unwrap();
+    assert_eq!(row, "10,1,inf,false,inf,inf", "{points}");
+    assert_eq!(
+        optimal_rows(&out)
+            .iter()
+            .map(|r| (r.0, r.1))
+            .collect::<Vec<_>>(),
+        vec![(10.0, 0.0), (3200.0, 0.0)]
+    );
+    let out = tmp.path().join("b");
+    let grid = [
+        "--grid",
+        "environment.stiffness=10,3200",
+        "--grid",
+        "controller.duty=1",
+    ];
+    sweep_ok(&s, &out, &[&grid[..], &bound].concat());
+    assert_eq!(
+        optimal_rows(&out).iter().map(|r| r.0).collect::<Vec<_>>(),
+        vec![3200.0]
+    );
+    let s: serde_json::Value = serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    assert_eq!(s["unstable_points"], 1, "{s}");
+    assert_eq!(
+        s["optimal"]["stiffnesses_without_a_stable_duty"],
+        serde_json::json!([10.0]),
+        "{s}"
+    );
+    assert!(out.join("cost_map.png").exists());
+}
+
 /// Runs a failing sweep; checks the exit, the message and that nothing was written.
 fn fails(scenario: &Path, args: &[&str], needles: &[&str]) {
     let tmp = tempfile::tempdir().unwrap();

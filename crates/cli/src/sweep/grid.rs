@@ -121,7 +121,7 @@ fn decimals(s: &str) -> Option<usize> {
 
 /// `START:STOP:STEP`: `START + i·STEP` for `i = 0 … ⌊(STOP − START)/STEP⌋` (with a tolerance of
 /// 1e-9 steps, so `0:1:0.05` ends at 1), each rounded to the literals' decimals so that
-/// `0.15` is written `0.15`, not `0.15000000000000002`.
+/// `0.15` is written `0.15`, not `0.15000000000000002`; integers if all three literals are.
 fn range(spec: &str) -> Result<(Vec<Value>, Vec<String>), String> {
     let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
     if parts.len() != 3 || parts.iter().any(|p| p.is_empty()) {
@@ -166,7 +166,16 @@ fn range(spec: &str) -> Result<(Vec<Value>, Vec<String>), String> {
         })
         .collect();
     let labels = values.iter().map(|v| format!("{v}")).collect();
-    Ok((values.into_iter().map(Value::Float).collect(), labels))
+    // Whole-number literals give TOML integers (for keys such as `seed`); floats otherwise.
+    let integral = parts.iter().all(|p| p.parse::<i64>().is_ok());
+    let value = |v: f64| {
+        if integral {
+            Value::Integer(v as i64)
+        } else {
+            Value::Float(v)
+        }
+    };
+    Ok((values.into_iter().map(value).collect(), labels))
 }
 
 /// The product of the axes; point `i` in row-major order (the first axis varies slowest).
@@ -261,6 +270,13 @@ mod tests {
         assert_eq!(floats(&Axis::parse("x=0:1:0.3").unwrap()).len(), 4);
         assert_eq!(floats(&Axis::parse("x=5:5:1").unwrap()), vec![5.0]);
         assert_eq!(Axis::parse("x=1e-3:3e-3:1e-3").unwrap().len(), 3);
+        // Whole numbers are TOML integers, so integer keys (seed) can be swept.
+        assert_eq!(
+            Axis::parse("seed=1:3:1").unwrap().values[2],
+            Value::Integer(3)
+        );
+        assert_eq!(k.values[1], Value::Integer(30));
+        assert_eq!(n.values[1], Value::Float(0.05));
     }
 
     #[test]
