@@ -35,6 +35,17 @@ impl Staging {
         &self.dir
     }
 
+    /// Where to write the staged file `name`.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// Writes `contents` to the staged file `name`.
+    pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> Result<()> {
+        let p = self.path(name);
+        fs::write(&p, contents).with_context(|| format!("cannot write {}", p.display()))
+    }
+
     /// Moves every staged file into the destination, replacing files of the same name.
     pub fn commit(mut self) -> Result<PathBuf> {
         for entry in fs::read_dir(&self.dir)? {
