@@ -17,6 +17,7 @@ pub type Experiment = (&'static str, fn(&Ctx) -> Result<Section>);
 pub fn all() -> Vec<Experiment> {
     vec![
         ("fixed duty cycles", fixed_duty),
+        ("optimal fixed duty", optimal_map),
         ("trained policy", trained_policy),
         ("time-varying stiffness", time_varying),
         ("robustness", robustness),
@@ -372,6 +373,175 @@ fn fixed_duty(ctx: &Ctx) -> Result<Section> {
         ),
         (0.3e-3..3e-3).contains(&tang),
     ));
+    Ok(s)
+}
+
+/// A `(stiffness, duty, cost)` row.
+type Point3 = (f64, f64, f64);
+
+/// `(stiffness, duty, cost)` rows of an `optimal.csv`, and the per-point costs of `points.csv`
+/// keyed by (stiffness, duty).
+fn read_sweep(dir: &Path) -> Result<(Vec<Point3>, Vec<Point3>)> {
+    let rows = |file: &str, cols: [&str; 3]| -> Result<Vec<Point3>> {
+        let mut r = csv::Reader::from_path(dir.join(file))?;
+        let h = r.headers()?.clone();
+        let idx: Vec<usize> = cols
+            .iter()
+            .map(|c| {
+                h.iter()
+                    .position(|x| x == *c)
+                    .ok_or_else(|| anyhow::anyhow!("{file}: no column {c}"))
+            })
+            .collect::<Result<_>>()?;
+        let mut out = Vec::new();
+        for rec in r.records() {
+            let rec = rec?;
+            let v = |i: usize| {
+                rec.get(idx[i])
+                    .unwrap_or("")
+                    .parse::<f64>()
+                    .unwrap_or(f64::INFINITY)
+            };
+            out.push((v(0), v(1), v(2)));
+        }
+        Ok(out)
+    };
+    Ok((
+        rows("optimal.csv", ["stiffness", "duty", "cost"])?,
+        rows(
+            "points.csv",
+            ["environment.stiffness", "controller.duty", "cost"],
+        )?,
+    ))
+}
+
+/// Sweeps one plant's ±0.5 m steps over stiffness × duty into `<section>/<name>/`.
+fn sweep_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<std::path::PathBuf> {
+    let dir = ctx.section_dir(section)?.join(format!("sweep_{plant}"));
+    let (ke, n) = if ctx.quick {
+        ("10:3210:400", "0:1:0.1")
+    } else {
+        ("10:3210:20", "0:1:0.05")
+    };
+    crate::sweep::run(&crate::sweep::Args {
+        scenario: ctx.data(&format!("scenarios/sweep_{plant}_steps.toml")),
+        grid: vec![
+            format!("environment.stiffness={ke}"),
+            format!("controller.duty={n}"),
+        ],
+        out: Some(dir.clone()),
+        set: Vec::new(),
+        threads: None,
+        quiet: true,
+    })?;
+    Ok(dir)
+}
+
+/// 2. The optimal fixed duty per stiffness and the three-way comparisons (figs 4.7–4.10, 5.8).
+fn optimal_map(ctx: &Ctx) -> Result<Section> {
+    let id = "optimal";
+    let mut s = Section {
+        id: id.into(),
+        title: "2. The optimal fixed duty cycle per stiffness".into(),
+        figures_of_thesis: "figs 4.7 and 5.8 (the map n*(k_e)), 4.8–4.10 (impedance, admittance and the optimal hybrid at 10, 1500, 3200 N/m)".into(),
+        text: "`impadm sweep` runs both plants over k_e = 10 … 3210 N/m (step 20 N/m; 400 in quick mode) and n = 0 … 1 in steps of 0.05 (the quantiser's resolution at δ = 20 ms; 0.1 in quick mode), each point being the sum of J over a +0.5 m and a −0.5 m step. n = 0 and n = 1 are pure impedance and pure admittance. The optimal n per stiffness is the map a known-stiffness controller would use (shipped as maps/*_optimal.csv, on a 10 N/m grid). The comparisons at 10, 1500 and 3200 N/m use that map.".into(),
+        ..Section::default()
+    };
+    for plant in ["mass", "arm"] {
+        let label = if plant == "mass" { "1-DOF" } else { "arm" };
+        let dir = sweep_plant(ctx, id, plant)?;
+        for (file, caption) in [
+            ("cost_map", "J over (k_e, n) with the optimal n (fig 4.7)"),
+            ("optimal_duty", "optimal fixed n per stiffness (fig 5.8)"),
+        ] {
+            s.figures.push(FigureRef {
+                svg: format!("{id}/sweep_{plant}/{file}.svg"),
+                png: format!("{id}/sweep_{plant}/{file}.png"),
+                caption: format!("{label}: {caption}"),
+            });
+        }
+        let (opt, points) = read_sweep(&dir)?;
+        let (first, last) = (
+            opt.first().copied().unwrap_or_default(),
+            opt.last().copied().unwrap_or_default(),
+        );
+        let rises: f64 = opt.windows(2).map(|w| w[1].1 - w[0].1).fold(0.0, f64::max);
+        s.claims.push(claim(
+            &format!("{label}: the optimal fixed n falls from about 1 in soft contact to about 0.4 in stiff contact (§4.3, §6.1, fig 5.8)."),
+            "About 1 at 10 N/m, about 0.4 at 3200 N/m; the best n decreases as k_e increases.",
+            format!("n* = {:.2} at {} N/m, {:.2} at {} N/m", first.1, first.0, last.1, last.0),
+            first.1 >= 0.9 && last.1 <= 0.6,
+        ));
+        s.claims.push(claim(
+            &format!("{label}: the optimal n never rises with k_e by more than one quantisation step (0.05)."),
+            "A monotone decreasing map (fig 4.7, 5.8).",
+            format!("largest rise between neighbouring stiffnesses: {rises:.2}"),
+            rises <= 0.05 + 1e-9,
+        ));
+        let pure = |ke: f64, n: f64| {
+            points
+                .iter()
+                .find(|p| (p.0 - ke).abs() < 1e-9 && (p.1 - n).abs() < 1e-9)
+                .map_or(f64::INFINITY, |p| p.2)
+        };
+        let inside = opt
+            .iter()
+            .filter(|o| o.1 > 0.0 && o.1 < 1.0 && o.2 < pure(o.0, 0.0).min(pure(o.0, 1.0)))
+            .count();
+        let table_rows: Vec<Vec<String>> = opt
+            .iter()
+            .filter(|o| {
+                [
+                    10.0, 410.0, 810.0, 1210.0, 1610.0, 2010.0, 2410.0, 2810.0, 3210.0,
+                ]
+                .contains(&o.0)
+            })
+            .map(|o| {
+                vec![
+                    o.0.to_string(),
+                    format!("{:.2}", o.1),
+                    format!("{:.3e}", o.2),
+                    format!("{:.3e}", pure(o.0, 0.0)),
+                    format!("{:.3e}", pure(o.0, 1.0)),
+                ]
+            })
+            .collect();
+        s.tables.push(Table {
+            caption: format!("{label}: optimal fixed n (J summed over ±0.5 m steps, m² s)"),
+            header: ["k_e (N/m)", "n*", "J(n*)", "J impedance", "J admittance"]
+                .map(String::from)
+                .to_vec(),
+            rows: table_rows,
+        });
+        s.claims.push(claim(
+            &format!("{label}: with the optimal n the hybrid is strictly better than both pure controllers over most of the range (§4.3)."),
+            "The hybrid combines the robustness of impedance in stiff contact with the accuracy of admittance in soft contact.",
+            format!("n* strictly inside (0, 1) and better than both at {inside} of {} stiffnesses", opt.len()),
+            inside * 10 >= opt.len() * 9,
+        ));
+        for (ke, fig) in [(10, "4_8"), (1500, "4_9"), (3200, "4_10")] {
+            let rel = format!("scenarios/fig{fig}_{plant}_ke{ke}.toml");
+            let caption = format!(
+                "Fig. {} — {label}, k_e = {ke} N/m: impedance, admittance, optimal hybrid",
+                fig.replace('_', ".")
+            );
+            let (r, f) = run_scenario(ctx, id, &rel, &caption)?;
+            s.figures.extend(f);
+            s.tables.push(cost_table(&caption, &r));
+            let (h, i, a) = (
+                j_of(&r, "hybrid"),
+                j_of(&r, "impedance"),
+                j_of(&r, "admittance"),
+            );
+            let at_least = |x: Option<f64>, y: Option<f64>| lt(x, y) || (x.is_some() && x == y);
+            s.claims.push(claim(
+                &format!("{label}, {ke} N/m: the hybrid with the optimal n is at least as good as impedance and admittance (figs 4.8–4.10)."),
+                "Small overshoot, damped behaviour and short transients for the optimal hybrid.",
+                format!("hybrid {}, impedance {}, admittance {}", fmt_j(h), fmt_j(i), fmt_j(a)),
+                at_least(h, i) && at_least(h, a),
+            ));
+        }
+    }
     Ok(s)
 }
 
