@@ -63,20 +63,29 @@ pub fn setup_at(
     Ok(s)
 }
 
-/// The grid's points in row order: period-major, then delay, stiffness, duty.
-fn jobs(
-    setup: &MassSetup,
+/// The grid's points in row order — period-major, then delay, stiffness, duty — each set up by
+/// `make(period, delay, k_e) -> (setup, P)` and computed by `point(setup, n, period)` in
+/// parallel. Each point works on its own copy of the setup, so the rows do not depend on the
+/// thread count or the order the points finish in.
+pub(crate) fn for_each_point<S, R, M, F>(
     stiffnesses: &[f64],
     duties: Duties<'_>,
     periods: &[f64],
     delays: &[f64],
-) -> Result<Vec<(MassSetup, f64, f64)>, ParamError> {
+    make: M,
+    point: F,
+) -> Result<Vec<R>, ParamError>
+where
+    S: Clone + Send + Sync,
+    R: Send,
+    M: Fn(f64, f64, f64) -> Result<(S, u32), ParamError>,
+    F: Fn(&S, f64, f64) -> Result<R, ParamError> + Sync,
+{
     let mut jobs = Vec::new();
     for &period in periods {
         for &delay in delays {
             for &ke in stiffnesses {
-                let s = setup_at(setup, period, delay, ke)?;
-                let p = s.sim.timing.period_samples;
+                let (s, p) = make(period, delay, ke)?;
                 match duties {
                     Duties::Grid => {
                         for a in 0..=p {
@@ -90,7 +99,9 @@ fn jobs(
             }
         }
     }
-    Ok(jobs)
+    jobs.par_iter()
+        .map(|(s, n, period)| point(s, *n, *period))
+        .collect()
 }
 
 /// `ρ` of the exact map and of eq 4.6 at every point of periods × delays × stiffnesses × duties,
@@ -103,20 +114,53 @@ pub fn rho_grid(
     periods: &[f64],
     delays: &[f64],
 ) -> Result<Vec<GridRow>, ParamError> {
-    let jobs = jobs(setup, stiffnesses, duties, periods, delays)?;
-    jobs.par_iter()
-        .map(|(s, n, period)| {
-            let map = period_map(s, *n)?;
-            Ok(GridRow {
-                period: *period,
+    rho_grid_observed(setup, stiffnesses, duties, periods, delays, &|_| {})
+}
+
+/// [`rho_grid`], with `on_row` called on each row as it is done (in any order: for progress
+/// reports). The rows are the same.
+pub fn rho_grid_observed(
+    setup: &MassSetup,
+    stiffnesses: &[f64],
+    duties: Duties<'_>,
+    periods: &[f64],
+    delays: &[f64],
+    on_row: &(dyn Fn(&GridRow) + Sync),
+) -> Result<Vec<GridRow>, ParamError> {
+    for_each_point(
+        stiffnesses,
+        duties,
+        periods,
+        delays,
+        |period, delay, ke| {
+            let s = setup_at(setup, period, delay, ke)?;
+            let p = s.sim.timing.period_samples;
+            Ok((s, p))
+        },
+        |s: &MassSetup, n, period| {
+            let map = period_map(s, n)?;
+            let row = GridRow {
+                period,
                 delay: s.sim.sensor.delay,
                 stiffness: s.stiffness.at(0.0),
                 duty: map.duty,
                 rho_exact: map.spectral_radius(),
-                rho_eq46: continuous_model_radius(s, *n)?,
-            })
-        })
-        .collect()
+                rho_eq46: continuous_model_radius(s, n)?,
+            };
+            on_row(&row);
+            Ok(row)
+        },
+    )
+}
+
+/// The largest duty `n` of `rows` (`(n, ρ)`, in increasing `n`) such that every row up to it is
+/// stable (`ρ < 1`), or `None` if the first is unstable. Rows after the first unstable one are
+/// not considered, even if some are stable again.
+pub fn max_stable_in(rows: impl IntoIterator<Item = (f64, f64)>) -> Option<f64> {
+    rows.into_iter()
+        .take_while(|&(_, rho)| rho < 1.0)
+        .last()
+        .map(|(n, _)| n)
 }
 
 /// For each stiffness, the largest duty `n` on `setup`'s `1/P` grid such that every duty from
@@ -132,6 +176,6 @@ pub fn max_stable_duty(
     let per_ke = setup.sim.timing.period_samples as usize + 1;
     Ok(rows
         .chunks(per_ke)
-        .map(|c| c.iter().take_while(|r| r.stable()).last().map(|r| r.duty))
+        .map(|c| max_stable_in(c.iter().map(|r| (r.duty, r.rho_exact))))
         .collect())
 }

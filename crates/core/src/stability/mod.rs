@@ -53,20 +53,30 @@
 //! # Beyond the 1-DOF plant
 //!
 //! [`period_matrix`], [`run_period`] and the state accessors are generic over the plant, the
-//! laws and the duty policy. For a nonlinear plant (the arm) the map is not linear; a
-//! linearisation about an equilibrium can difference [`run_period`] about it (not implemented).
+//! laws and the duty policy. For a nonlinear plant the map is not linear: the [`arm`] analysis
+//! finds the period map's fixed point (the periodic steady state) by Newton's method and
+//! differences [`run_period`] about it ([`linearise`]).
 
+pub mod arm;
 mod continuous;
 mod eigen;
 mod grid;
+pub mod linearise;
 mod period;
 mod state;
 
+pub use arm::{
+    ArmGridRow, ArmPeriodMap, arm_linear_setup, arm_max_stable_duty, arm_period_map,
+    arm_period_map_with, arm_rho_grid, arm_rho_grid_observed, arm_scales, arm_setup_at,
+};
 pub use continuous::{
     admittance_matrix, continuous_model_map, continuous_model_radius, impedance_matrix,
 };
 pub use eigen::{eigenvalues, spectral_radius};
-pub use grid::{Duties, GridRow, max_stable_duty, rho_grid, setup_at};
+pub use grid::{
+    Duties, GridRow, max_stable_duty, max_stable_in, rho_grid, rho_grid_observed, setup_at,
+};
+pub use linearise::{FixedPoint, LinearisationOptions, central_jacobian, fixed_point};
 pub use period::{
     PeriodMap, boundary_layout, linear_setup, period_map, period_matrix, run_period,
     spectral_radius_of,

@@ -1,0 +1,312 @@
+//! The arm's period map, linearised about its periodic steady state (SPEC §6, §9 item 7).
+//!
+//! The arm's closed loop is nonlinear (`M(q)`, `C(q, q̇)`, `G(q)`, the Jacobian, the inverse
+//! kinematics), so its period map `F` is not linear. With Coulomb friction and noise off, a
+//! constant stiffness and the command held at the contact point (`x_0 ≡ 0`), `F` is smooth and
+//! time-invariant, and the loop's stability about its steady state is decided by the spectral
+//! radius of the Jacobian `Φ = ∂F/∂z` at the fixed point `z* = F(z*)`.
+//!
+//! **Decision — the linearisation point.** The initial configuration at rest is not an
+//! equilibrium of the nominal loop: the controllers compensate gravity with the model's `Ĝ`
+//! (`M̂ = 0.8 M`, `m̂ = 0.9 m`), so the arm sags until the impedance spring (tangentially) and
+//! the wall (normally) hold the difference `G − Ĝ`; in the hybrid the impedance and admittance
+//! phases hold it with different offsets, so the steady state is a `δ`-periodic orbit, not a
+//! point. The analysis linearises about that orbit: `z*` is found by Newton's method on
+//! `F(z) − z` from the initial configuration at rest ([`fixed_point`]), which converges whether
+//! the orbit is stable or not, and [`ArmPeriodMap::offset`] reports how far it is from the
+//! contact point (about 1 mm normal and 1 cm tangential at the nominal parameters; zero with an
+//! exact model or `g = 0`, where the initial configuration is the equilibrium). Keeping the model
+//! error rather than setting `model = plant` keeps what the model error does to the loop (the
+//! force feedback through `M̂ J⁻¹ M_d⁻¹ − Jᵀ`, as `m̂` does for the mass).
+//!
+//! `Φ` is the central-difference Jacobian of [`run_period`] — the simulator's own
+//! [`Simulation::step`](crate::sim::Simulation::step) — at `z*`, with per-component steps
+//! `η s_j` ([`arm_scales`], [`LinearisationOptions`]). The state is the mass's, with vectors:
+//! `(q1, q2, q̇1, q̇2)`, the delay line of Cartesian force samples (`⌊T_d/h⌋ + 2` of them, two
+//! components each), and for `n = 1` only the admittance model's `(ε, ε̇)` (four components).
+
+use super::grid::{Duties, for_each_point};
+use super::linearise::{FixedPoint, LinearisationOptions, central_jacobian, fixed_point};
+use super::period::{PeriodMap, boundary_layout, run_period};
+use super::state::{StateLayout, VectorState, labels, read_state};
+use crate::arm::{ArmAdmittance, ArmSetup};
+use crate::control::Hybrid;
+use crate::error::ParamError;
+use crate::policy::{FixedDuty, quantize};
+use crate::profile::{CommandProfile, Stiffness};
+use crate::sim::Simulation;
+use crate::timing::Timing;
+
+impl VectorState for ArmAdmittance {
+    const DIM: usize = 4;
+    const LABELS: &'static [&'static str] = &["eps_x", "eps_y", "epsdot_x", "epsdot_y"];
+    fn zero() -> Self {
+        Self::default()
+    }
+    fn get(&self, i: usize) -> f64 {
+        [self.e[0], self.e[1], self.e_dot[0], self.e_dot[1]][i]
+    }
+    fn set(&mut self, i: usize, v: f64) {
+        match i {
+            0 => self.e[0] = v,
+            1 => self.e[1] = v,
+            2 => self.e_dot[0] = v,
+            _ => self.e_dot[1] = v,
+        }
+    }
+}
+
+/// The system the analysis sees in `setup`: the same arm, model, gains, clocks and delay, with
+/// joint Coulomb friction `τ_c = 0`, force noise `σ = 0`, the command held at the contact point
+/// (`x_0 ≡ 0`) and a run of exactly one period with no divergence bound. Viscous joint friction
+/// is linear and kept. Errors if `setup` is invalid or its stiffness is not constant.
+pub fn arm_linear_setup(setup: &ArmSetup) -> Result<ArmSetup, ParamError> {
+    setup.validate()?;
+    if setup.stiffness.constant().is_none() {
+        return Err(ParamError::new(
+            "environment.stiffness",
+            setup.stiffness.max(),
+            "must be constant for the stability analysis",
+        ));
+    }
+    let mut s = setup.clone();
+    s.friction.coulomb = 0.0;
+    s.sim.sensor.noise = 0.0;
+    s.command = CommandProfile::step(0.0);
+    s.sim.samples = s.sim.timing.period_samples as usize;
+    s.sim.divergence_bound = f64::MAX;
+    Ok(s)
+}
+
+/// `setup` with switching period `period`, force delay `delay` and constant stiffness `ke`.
+pub fn arm_setup_at(
+    setup: &ArmSetup,
+    period: f64,
+    delay: f64,
+    ke: f64,
+) -> Result<ArmSetup, ParamError> {
+    let t = setup.sim.timing;
+    let mut s = setup.clone();
+    s.sim.timing = Timing::new(t.sample_period, t.substeps, period)?;
+    s.sim.sensor.delay = delay;
+    s.stiffness = Stiffness::Constant(ke);
+    let min_samples = (delay / t.sample_period).ceil() as usize + 1;
+    s.sim.samples = s.sim.samples.max(min_samples);
+    s.validate()?;
+    Ok(s)
+}
+
+/// The scale `s_j` of each component of the arm's state vector, in its unit: a joint angle of
+/// 1 rad; a joint rate of 0.1 rad per sample period `T` (100 rad/s at 1 ms); a force sample of
+/// `(1 kg)(1 m)/T²` (the force that moves 1 kg by 1 m in one sample squared, so a force step
+/// moves the arm about as much as an angle step, well above the rounding of the absolute
+/// angles); an admittance offset of 1 m and a rate of 1 m per `T`. They set the difference
+/// steps (`η s_j`) and the fixed point's tolerance.
+///
+/// The rate's scale is smaller than `1/T` because Coriolis and `J̇ q̇` are quadratic in `q̇`:
+/// with `1/T` the central differences' `O(ε²)` error in the impedance loop was 1.3e-9 relative
+/// in `ρ` at `η = 1e-5`, with `0.1/T` it is below 1e-10 (measured in `stability_arm_pure`).
+pub fn arm_scales(layout: &StateLayout, sample_period: f64) -> Vec<f64> {
+    let t = sample_period;
+    let mut s = Vec::with_capacity(layout.dim());
+    s.extend([1.0, 1.0, 0.1 / t, 0.1 / t]);
+    s.extend(std::iter::repeat_n(
+        1.0 / (t * t),
+        layout.force * layout.history,
+    ));
+    if layout.admittance > 0 {
+        s.extend([1.0, 1.0, 1.0 / t, 1.0 / t]);
+    }
+    s.extend(std::iter::repeat_n(1.0 / (t * t), layout.effort));
+    s
+}
+
+/// The arm's linearised period map and the point it was linearised about.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmPeriodMap {
+    /// `Φ = ∂F/∂z` at `z*`, with its layout and labels.
+    pub map: PeriodMap,
+    /// `z*` and how it was found.
+    pub fixed_point: FixedPoint,
+    /// The end effector at `z*` relative to the contact point, in the wall's frame:
+    /// `(n̂ · (p* − p_c), t̂ · (p* − p_c))` (m).
+    pub offset: (f64, f64),
+}
+
+impl ArmPeriodMap {
+    /// `ρ(Φ)`: the steady state is asymptotically stable iff `ρ < 1`.
+    pub fn spectral_radius(&self) -> f64 {
+        self.map.spectral_radius()
+    }
+}
+
+/// The arm's period map at fixed duty `duty ∈ [0, 1]`, linearised about its periodic steady
+/// state with the default options (see the [module docs](self)).
+pub fn arm_period_map(setup: &ArmSetup, duty: f64) -> Result<ArmPeriodMap, ParamError> {
+    arm_period_map_with(setup, duty, &LinearisationOptions::DEFAULT)
+}
+
+/// [`arm_period_map`] with the given difference step and fixed-point tolerance.
+pub fn arm_period_map_with(
+    setup: &ArmSetup,
+    duty: f64,
+    opts: &LinearisationOptions,
+) -> Result<ArmPeriodMap, ParamError> {
+    if !(0.0..=1.0).contains(&duty) {
+        return Err(ParamError::new(
+            "controller.duty",
+            duty,
+            "must lie in [0, 1]",
+        ));
+    }
+    let lin = arm_linear_setup(setup)?;
+    let period = lin.sim.timing.period_samples;
+    let adm = quantize(duty, period);
+    let plant = lin.plant();
+    let task = lin.task();
+    let mut c = Hybrid::new(lin.laws(), FixedDuty(duty), period);
+    let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, adm == period);
+    // The initial configuration at rest, as the simulator holds it at t = 0.
+    let mut z0 = vec![0.0; layout.dim()];
+    read_state(
+        &Simulation::new(&plant, &mut c, &task, &lin.sim),
+        &layout,
+        &mut z0,
+    );
+    let scales = arm_scales(&layout, lin.sim.timing.sample_period);
+    let mut f = |z: &[f64], out: &mut [f64]| {
+        run_period(&plant, &mut c, &task, &lin.sim, &layout, z, out);
+    };
+    let fp = fixed_point(&mut f, &z0, &scales, opts);
+    let steps: Vec<f64> = scales.iter().map(|s| s * opts.rel_step).collect();
+    let matrix = central_jacobian(&mut f, &fp.z, &steps);
+    let mut labels = labels::<ArmAdmittance>(&layout);
+    for (l, name) in labels.iter_mut().zip(["q1", "q2", "q1dot", "q2dot"]) {
+        *l = name.into();
+    }
+    let x = nalgebra::Vector4::new(fp.z[0], fp.z[1], fp.z[2], fp.z[3]);
+    let wall = plant.wall();
+    let offset = wall.to_env(&(plant.position(&x) - wall.contact()));
+    Ok(ArmPeriodMap {
+        map: PeriodMap {
+            matrix,
+            labels,
+            layout,
+            duty: f64::from(adm) / f64::from(period),
+            period_samples: period,
+            admittance_samples: adm,
+        },
+        fixed_point: fp,
+        offset,
+    })
+}
+
+/// One grid point of the arm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmGridRow {
+    /// `δ` (s), as given.
+    pub period: f64,
+    /// `T_d` (s).
+    pub delay: f64,
+    /// `k_e` (N/m).
+    pub stiffness: f64,
+    /// `n`, quantised to `1/P`.
+    pub duty: f64,
+    /// `ρ` of the linearised period map.
+    pub rho: f64,
+    /// Normal offset of the linearisation point from the contact point (m).
+    pub normal_offset: f64,
+    /// Tangential offset of the linearisation point from the contact point (m).
+    pub tangential_offset: f64,
+    /// The fixed point's scaled residual `max_j |F(z*)_j − z*_j| / s_j`.
+    pub residual: f64,
+    /// Whether the fixed-point iteration converged.
+    pub converged: bool,
+}
+
+impl ArmGridRow {
+    /// Whether the linearisation is asymptotically stable (`ρ < 1`).
+    pub fn stable(&self) -> bool {
+        self.rho < 1.0
+    }
+}
+
+/// `ρ` of the arm's linearised period map at every point of periods × delays × stiffnesses ×
+/// duties (rows period-major, then delay, stiffness, duty), in parallel; `on_row` sees each row
+/// as it is done (in any order; for progress reports). The rows do not depend on the thread
+/// count.
+#[allow(clippy::too_many_arguments)] // the grid's four axes, the options and the observer
+pub fn arm_rho_grid_observed(
+    setup: &ArmSetup,
+    stiffnesses: &[f64],
+    duties: Duties<'_>,
+    periods: &[f64],
+    delays: &[f64],
+    opts: &LinearisationOptions,
+    on_row: &(dyn Fn(&ArmGridRow) + Sync),
+) -> Result<Vec<ArmGridRow>, ParamError> {
+    for_each_point(
+        stiffnesses,
+        duties,
+        periods,
+        delays,
+        |period, delay, ke| {
+            let s = arm_setup_at(setup, period, delay, ke)?;
+            let p = s.sim.timing.period_samples;
+            Ok((s, p))
+        },
+        |s: &ArmSetup, n, period| {
+            let m = arm_period_map_with(s, n, opts)?;
+            let row = ArmGridRow {
+                period,
+                delay: s.sim.sensor.delay,
+                stiffness: s.stiffness.at(0.0),
+                duty: m.map.duty,
+                rho: m.spectral_radius(),
+                normal_offset: m.offset.0,
+                tangential_offset: m.offset.1,
+                residual: m.fixed_point.residual,
+                converged: m.fixed_point.converged,
+            };
+            on_row(&row);
+            Ok(row)
+        },
+    )
+}
+
+/// [`arm_rho_grid_observed`] with the default options and no observer.
+pub fn arm_rho_grid(
+    setup: &ArmSetup,
+    stiffnesses: &[f64],
+    duties: Duties<'_>,
+    periods: &[f64],
+    delays: &[f64],
+) -> Result<Vec<ArmGridRow>, ParamError> {
+    arm_rho_grid_observed(
+        setup,
+        stiffnesses,
+        duties,
+        periods,
+        delays,
+        &LinearisationOptions::DEFAULT,
+        &|_| {},
+    )
+}
+
+/// For each stiffness, the largest duty on `setup`'s `1/P` grid such that every duty from `0`
+/// to it is stable, or `None` if `n = 0` is unstable (as [`max_stable_duty`] for the mass).
+///
+/// [`max_stable_duty`]: super::max_stable_duty
+pub fn arm_max_stable_duty(
+    setup: &ArmSetup,
+    stiffnesses: &[f64],
+) -> Result<Vec<Option<f64>>, ParamError> {
+    let period = setup.sim.timing.switching_period();
+    let delay = setup.sim.sensor.delay;
+    let rows = arm_rho_grid(setup, stiffnesses, Duties::Grid, &[period], &[delay])?;
+    let per_ke = setup.sim.timing.period_samples as usize + 1;
+    Ok(rows
+        .chunks(per_ke)
+        .map(|c| super::grid::max_stable_in(c.iter().map(|r| (r.duty, r.rho))))
+        .collect())
+}
