@@ -3,6 +3,7 @@
 
 mod output;
 mod simulate;
+mod stability;
 mod trace;
 
 use clap::{Parser, Subcommand};
@@ -31,12 +32,28 @@ enum Command {
     /// `error.svg` (the deviation from the ideal trajectory, all runs overlaid). Output is staged
     /// and moved into DIR only when complete.
     Simulate(simulate::Args),
+    /// Map the spectral radius ρ of the closed loop over stiffness, duty, period and delay.
+    ///
+    /// With friction and noise off, a constant stiffness k_e and a fixed duty n, the closed loop
+    /// over one switching period δ is a map of its complete state (plant, force-sensor delay
+    /// line, admittance model); ρ < 1 is stable, and a deviation decays like ρ per period. For
+    /// the mass the map is exact (built from the simulator's own step); for the arm it is
+    /// linearised about its periodic steady state with the command at the contact point.
+    /// Writes into DIR (default `results/<config stem>`): `rho.csv` (columns
+    /// `period,delay,stiffness,duty,rho`, SI units, then extras: the thesis's eq 4.6 for the
+    /// mass, the linearisation point for the arm), `summary.json` (per δ and T_d: the largest
+    /// stable n per stiffness, the first unstable stiffness per n), `stability.resolved.toml`,
+    /// a heat map of ρ over (k_e, n) with the ρ = 1 contour per δ and T_d
+    /// (`rho_period<δ>ms_delay<T_d>ms.png/.svg`) and `max_stable_duty.png/.svg`. Output is
+    /// staged and moved into DIR only when complete.
+    Stability(stability::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Stability(args) => stability::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -24,6 +24,7 @@ mod error;
 mod load;
 mod overrides;
 mod resolve;
+pub mod stability;
 pub mod weights;
 
 pub use doc::{

@@ -1,0 +1,508 @@
+//! `impadm stability`: spectral-radius maps of the switched closed loop over stiffness, duty
+//! cycle, switching period and force delay (thesis §2.6.2, §4.2; docs/stability.md).
+
+use crate::output::Staging;
+use anyhow::{Context, Result, bail};
+use impadm::stability::{Duties, arm_rho_grid_observed, max_stable_in, rho_grid_observed};
+use impadm_plot::{Figure, Heatmap, Panel, Series, save_figure, save_heatmap};
+use impadm_scenario::stability::{DutyGrid, StabilityConfig, load_stability_file};
+use impadm_scenario::{PlantKind, Setup};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::num::NonZeroUsize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `impadm stability`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Stability config (TOML): the plant (a scenario file and/or `[setup]` with scenario keys)
+    /// and the `[grid]` of stiffnesses, duties, periods and delays. See docs/stability.md.
+    #[arg(value_name = "CONFIG")]
+    pub config: PathBuf,
+    /// Output folder [default: results/<config file stem>].
+    #[arg(long, short, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Worker threads for the grid [default: one per core]. The output does not depend on it.
+    #[arg(long, short = 'j', value_name = "N")]
+    pub threads: Option<NonZeroUsize>,
+    /// Print nothing but errors (no progress bar, no table).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// One grid point, for either plant.
+#[derive(Debug, Clone, PartialEq)]
+struct Row {
+    period: f64,
+    delay: f64,
+    stiffness: f64,
+    duty: f64,
+    rho: f64,
+    /// The plant's extra columns (see [`extra_columns`]).
+    extra: Vec<f64>,
+    /// Whether the arm's fixed-point iteration converged (always, for the exact map).
+    converged: bool,
+}
+
+/// The columns after `period,delay,stiffness,duty,rho`.
+fn extra_columns(plant: PlantKind) -> &'static [&'static str] {
+    match plant {
+        PlantKind::Mass => &["rho_eq46"],
+        PlantKind::Arm => &["normal_offset", "tangential_offset", "fixed_point_residual"],
+    }
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let path = &args.config;
+    if !path.is_file() {
+        bail!(
+            "cannot read stability config {}: no such file",
+            path.display()
+        );
+    }
+    let config =
+        load_stability_file(path).with_context(|| format!("in config {}", path.display()))?;
+    let stem = path
+        .file_stem()
+        .map_or_else(|| "stability".into(), |s| s.to_string_lossy().into_owned());
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&stem));
+    let title = config.title.clone().unwrap_or_else(|| stem.clone());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.map_or(0, NonZeroUsize::get))
+        .build()
+        .context("cannot start the worker threads")?;
+    let points = config.points();
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(points as u64);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} grid points, {per_sec}, {elapsed} (eta {eta})",
+            )
+            .expect("a valid progress template"),
+        );
+        b
+    };
+    let start = Instant::now();
+    let rows = pool.install(|| compute(&config, &|| bar.inc(1)))?;
+    bar.finish_and_clear();
+    let seconds = start.elapsed().as_secs_f64();
+    let staging = Staging::new(&out)?;
+    write_outputs(&staging, path, &config, &title, &rows)?;
+    let dir = staging.commit()?;
+    if !args.quiet {
+        print!("{}", table(&title, &config, &rows));
+        println!(
+            "{points} maps in {seconds:.2} s ({:.0} maps/s, {} threads)",
+            points as f64 / seconds,
+            pool.current_num_threads()
+        );
+        println!("wrote {}", dir.display());
+    }
+    Ok(())
+}
+
+/// Every grid point's `ρ`, in the grid's order; `tick` after each.
+fn compute(config: &StabilityConfig, tick: &(dyn Fn() + Sync)) -> Result<Vec<Row>> {
+    let duties = match &config.duty {
+        DutyGrid::Grid => Duties::Grid,
+        DutyGrid::List(l) => Duties::List(l),
+    };
+    let (k, p, d) = (&config.stiffness, &config.periods, &config.delays);
+    Ok(match &config.setup {
+        Setup::Mass(s) => rho_grid_observed(s, k, duties, p, d, &|_| tick())?
+            .into_iter()
+            .map(|r| Row {
+                period: r.period,
+                delay: r.delay,
+                stiffness: r.stiffness,
+                duty: r.duty,
+                rho: r.rho_exact,
+                extra: vec![r.rho_eq46],
+                converged: true,
+            })
+            .collect(),
+        Setup::Arm(s) => {
+            arm_rho_grid_observed(s, k, duties, p, d, &config.linearisation, &|_| tick())?
+                .into_iter()
+                .map(|r| Row {
+                    period: r.period,
+                    delay: r.delay,
+                    stiffness: r.stiffness,
+                    duty: r.duty,
+                    rho: r.rho,
+                    extra: vec![r.normal_offset, r.tangential_offset, r.residual],
+                    converged: r.converged,
+                })
+                .collect()
+        }
+    })
+}
+
+/// The rows of one `(δ, T_d)` map, stiffness-major.
+struct Block<'a> {
+    period: f64,
+    delay: f64,
+    rows: &'a [Row],
+    /// Rows per stiffness.
+    per_ke: usize,
+}
+
+impl Block<'_> {
+    /// The rows of stiffness `i`, in duty order.
+    fn at(&self, i: usize) -> &[Row] {
+        &self.rows[i * self.per_ke..(i + 1) * self.per_ke]
+    }
+
+    /// The distinct (quantised) duties, ascending, with the index of their first row.
+    fn duties(&self) -> Vec<(usize, f64)> {
+        let mut out: Vec<(usize, f64)> = Vec::new();
+        for (j, r) in self.at(0).iter().enumerate() {
+            if out.last().is_none_or(|&(_, d)| r.duty > d) {
+                out.push((j, r.duty));
+            }
+        }
+        out
+    }
+}
+
+fn blocks<'a>(config: &StabilityConfig, rows: &'a [Row]) -> Vec<Block<'a>> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    for &period in &config.periods {
+        let per_ke = match &config.duty {
+            DutyGrid::Grid => config.period_samples(period) as usize + 1,
+            DutyGrid::List(l) => l.len(),
+        };
+        for &delay in &config.delays {
+            let n = per_ke * config.stiffness.len();
+            out.push(Block {
+                period,
+                delay,
+                rows: &rows[at..at + n],
+                per_ke,
+            });
+            at += n;
+        }
+    }
+    out
+}
+
+/// `x` s in ms, to the microsecond: `20`, `2.5`.
+fn ms(x: f64) -> String {
+    format!("{}", (x * 1e6).round() / 1e3)
+}
+
+fn write_outputs(
+    staging: &Staging,
+    source: &Path,
+    config: &StabilityConfig,
+    title: &str,
+    rows: &[Row],
+) -> Result<()> {
+    staging.write("stability.resolved.toml", &config.resolved)?;
+    staging.write("rho.csv", csv_text(config.plant, rows))?;
+    let summary = Summary::new(source, config, title, rows);
+    staging.write(
+        "summary.json",
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )?;
+    let bl = blocks(config, rows);
+    for b in &bl {
+        let map = heatmap(config, title, b);
+        let name = format!("rho_period{}ms_delay{}ms", ms(b.period), ms(b.delay));
+        save_heatmap(
+            &map,
+            &staging.path(&format!("{name}.png")),
+            &staging.path(&format!("{name}.svg")),
+        )?;
+    }
+    let fig = max_stable_figure(config, title, &bl);
+    save_figure(
+        &fig,
+        &staging.path("max_stable_duty.png"),
+        &staging.path("max_stable_duty.svg"),
+    )?;
+    Ok(())
+}
+
+/// `rho.csv`: `period,delay,stiffness,duty,rho` then the plant's extra columns, SI units, every
+/// number in its shortest exact decimal form (it parses back to the same `f64`).
+fn csv_text(plant: PlantKind, rows: &[Row]) -> String {
+    let mut s = String::from("period,delay,stiffness,duty,rho");
+    for c in extra_columns(plant) {
+        s.push(',');
+        s.push_str(c);
+    }
+    s.push('\n');
+    for r in rows {
+        let _ = write!(
+            s,
+            "{},{},{},{},{}",
+            r.period, r.delay, r.stiffness, r.duty, r.rho
+        );
+        for v in &r.extra {
+            let _ = write!(s, ",{v}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The largest duty with every duty from the first to it stable, per stiffness.
+fn max_stable(b: &Block<'_>, n_ke: usize) -> Vec<Option<f64>> {
+    (0..n_ke)
+        .map(|i| max_stable_in(b.at(i).iter().map(|r| (r.duty, r.rho))))
+        .collect()
+}
+
+fn heatmap(config: &StabilityConfig, title: &str, b: &Block<'_>) -> Heatmap {
+    let duties = b.duties();
+    let n_ke = config.stiffness.len();
+    let z: Vec<Vec<f64>> = duties
+        .iter()
+        .map(|&(j, _)| (0..n_ke).map(|i| b.at(i)[j].rho).collect())
+        .collect();
+    let finite = z.iter().flatten().copied().filter(|v| v.is_finite());
+    let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, c), v| {
+        (a.min(v), c.max(v))
+    });
+    // Colours span the finite values, clipped at 1.5 so strongly unstable points do not wash
+    // out the stable region.
+    let hi_clip = hi.min(1.5).max(lo + 1e-6);
+    let clipped = hi > 1.5;
+    let limit: Vec<f64> = max_stable(b, n_ke)
+        .iter()
+        .map(|n| n.unwrap_or(f64::NAN))
+        .collect();
+    let label = match config.plant {
+        PlantKind::Mass => "exact period map",
+        PlantKind::Arm => "linearised about the steady state",
+    };
+    Heatmap {
+        title: format!(
+            "{title}: ρ, δ = {} ms, T_d = {} ms ({label})",
+            ms(b.period),
+            ms(b.delay)
+        ),
+        x_label: "k_e (N/m)".into(),
+        y_label: "duty n".into(),
+        z_label: if clipped {
+            "ρ per period (colours clipped at 1.5)".into()
+        } else {
+            "ρ per period".into()
+        },
+        x: config.stiffness.clone(),
+        y: duties.iter().map(|&(_, d)| d).collect(),
+        z,
+        log_scale: false,
+        z_range: lo.is_finite().then_some((lo, hi_clip)),
+        contour: Some(1.0),
+        contour_label: "ρ = 1".into(),
+        overlays: vec![Series::new(
+            "largest n with 0…n stable",
+            config.stiffness.clone(),
+            limit,
+        )],
+        missing_label: "ρ not finite".into(),
+        size: None,
+    }
+}
+
+fn max_stable_figure(config: &StabilityConfig, title: &str, bl: &[Block<'_>]) -> Figure {
+    let n_ke = config.stiffness.len();
+    let panels = config
+        .periods
+        .iter()
+        .map(|&period| Panel {
+            y_label: format!("largest stable n, δ = {} ms", ms(period)),
+            series: bl
+                .iter()
+                .filter(|b| b.period.to_bits() == period.to_bits())
+                .map(|b| {
+                    let y = max_stable(b, n_ke)
+                        .iter()
+                        .map(|n| n.unwrap_or(f64::NAN))
+                        .collect();
+                    Series::new(
+                        format!("T_d = {} ms", ms(b.delay)),
+                        config.stiffness.clone(),
+                        y,
+                    )
+                })
+                .collect(),
+            y_range: Some((-0.05, 1.05)),
+        })
+        .collect();
+    Figure {
+        title: format!("{title}: largest n such that every n' ≤ n is stable"),
+        x_label: "k_e (N/m)".into(),
+        panels,
+        size: None,
+    }
+}
+
+#[derive(Serialize)]
+struct Summary {
+    impadm_version: &'static str,
+    config: String,
+    title: String,
+    plant: &'static str,
+    /// What ρ is the spectral radius of.
+    model: &'static str,
+    columns: Vec<&'static str>,
+    points: usize,
+    stable_points: usize,
+    maps: Vec<MapSummary>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    linearisation: Option<LinearisationSummary>,
+}
+
+#[derive(Serialize)]
+struct MapSummary {
+    period: f64,
+    delay: f64,
+    points: usize,
+    stable_points: usize,
+    rho_min: f64,
+    rho_max: Option<f64>,
+    /// Per stiffness: the largest duty with every duty up to it stable (null: n = 0 unstable).
+    max_stable_duty: Vec<StiffnessDuty>,
+    /// Per duty: the smallest stiffness of the grid with ρ ≥ 1 (null: none).
+    first_unstable_stiffness: Vec<DutyStiffness>,
+}
+
+#[derive(Serialize)]
+struct StiffnessDuty {
+    stiffness: f64,
+    duty: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct DutyStiffness {
+    duty: f64,
+    stiffness: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct LinearisationSummary {
+    rel_step: f64,
+    tolerance: f64,
+    max_iterations: u32,
+    /// The largest |normal offset| of a linearisation point from the contact point (m).
+    max_abs_normal_offset: f64,
+    /// The largest |tangential offset| (m).
+    max_abs_tangential_offset: f64,
+    /// The largest fixed-point residual (scaled).
+    max_fixed_point_residual: f64,
+    /// Points whose fixed-point iteration did not reach the tolerance.
+    not_converged: usize,
+}
+
+/// `None` for a non-finite value (JSON has no infinity).
+fn finite_or_none(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+impl Summary {
+    fn new(source: &Path, config: &StabilityConfig, title: &str, rows: &[Row]) -> Self {
+        let n_ke = config.stiffness.len();
+        let maps = blocks(config, rows)
+            .iter()
+            .map(|b| {
+                let duties = b.duties();
+                MapSummary {
+                    period: b.period,
+                    delay: b.delay,
+                    points: b.rows.len(),
+                    stable_points: b.rows.iter().filter(|r| r.rho < 1.0).count(),
+                    rho_min: b.rows.iter().map(|r| r.rho).fold(f64::INFINITY, f64::min),
+                    rho_max: finite_or_none(b.rows.iter().map(|r| r.rho).fold(0.0, f64::max)),
+                    max_stable_duty: config
+                        .stiffness
+                        .iter()
+                        .zip(max_stable(b, n_ke))
+                        .map(|(&stiffness, duty)| StiffnessDuty { stiffness, duty })
+                        .collect(),
+                    first_unstable_stiffness: duties
+                        .iter()
+                        .map(|&(j, duty)| DutyStiffness {
+                            duty,
+                            stiffness: (0..n_ke)
+                                .find(|&i| b.at(i)[j].rho >= 1.0)
+                                .map(|i| config.stiffness[i]),
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        let linearisation = (config.plant == PlantKind::Arm).then(|| {
+            let o = &config.linearisation;
+            let max = |k: usize| rows.iter().map(|r| r.extra[k].abs()).fold(0.0, f64::max);
+            LinearisationSummary {
+                rel_step: o.rel_step,
+                tolerance: o.tolerance,
+                max_iterations: o.max_iterations,
+                max_abs_normal_offset: max(0),
+                max_abs_tangential_offset: max(1),
+                max_fixed_point_residual: max(2),
+                not_converged: rows.iter().filter(|r| !r.converged).count(),
+            }
+        });
+        let mut columns = vec!["period", "delay", "stiffness", "duty", "rho"];
+        columns.extend(extra_columns(config.plant));
+        Self {
+            impadm_version: env!("CARGO_PKG_VERSION"),
+            config: source.display().to_string(),
+            title: title.to_string(),
+            plant: match config.plant {
+                PlantKind::Mass => "mass",
+                PlantKind::Arm => "arm",
+            },
+            model: match config.plant {
+                PlantKind::Mass => "exact period map of the simulator (linear closed loop)",
+                PlantKind::Arm => {
+                    "period map linearised about its fixed point (the periodic steady state \
+                     with the command at the contact point)"
+                }
+            },
+            columns,
+            points: rows.len(),
+            stable_points: rows.iter().filter(|r| r.rho < 1.0).count(),
+            maps,
+            linearisation,
+        }
+    }
+}
+
+/// The table printed after a run: per map, the stable share and the range of ρ.
+fn table(title: &str, config: &StabilityConfig, rows: &[Row]) -> String {
+    let mut s = format!("{title}\n");
+    let _ = writeln!(
+        s,
+        "  {:>8} {:>8} {:>16} {:>10} {:>10}",
+        "δ (ms)", "T_d (ms)", "stable points", "min ρ", "max ρ"
+    );
+    for b in blocks(config, rows) {
+        let stable = b.rows.iter().filter(|r| r.rho < 1.0).count();
+        let (lo, hi) = b.rows.iter().fold((f64::INFINITY, 0.0f64), |(a, c), r| {
+            (a.min(r.rho), c.max(r.rho))
+        });
+        let _ = writeln!(
+            s,
+            "  {:>8} {:>8} {:>16} {:>10.4} {:>10.4}",
+            ms(b.period),
+            ms(b.delay),
+            format!("{stable}/{}", b.rows.len()),
+            lo,
+            hi
+        );
+    }
+    s
+}
