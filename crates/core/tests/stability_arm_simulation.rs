@@ -23,7 +23,7 @@ use impadm::profile::CommandProfile;
 use impadm::sim::Simulation;
 use impadm::stability::{
     Duties, LinearisationOptions, arm_linear_setup, arm_period_map, arm_period_map_with,
-    arm_rho_grid, arm_scales, arm_setup_at, write_state,
+    arm_rho_grid, arm_setup_at, read_state, write_state,
 };
 use nalgebra::Vector4;
 use std::f64::consts::PI;
@@ -133,12 +133,14 @@ fn boundary_deviation(s: &ArmSetup, duty: f64, periods: usize, kick: f64) -> (f6
     let task = lin.task();
     let mut c = Hybrid::new(lin.laws(), FixedDuty(duty), p as u32);
     let mut sim = Simulation::new(&plant, &mut c, &task, &lin.sim);
-    // A deviation in every component, `kick` times its scale.
-    let scales = arm_scales(&m.map.layout, lin.sim.timing.sample_period);
-    let mut z = m.fixed_point.z.clone();
-    for (j, (zj, sj)) in z.iter_mut().zip(&scales).enumerate() {
-        *zj += kick * sj * (1.0 + j as f64).sin();
+    // A deviation in every coordinate, `kick` times its scale.
+    let scales = m.coordinates.scales(lin.sim.timing.sample_period);
+    let mut w = m.fixed_point.z.clone();
+    for (j, (wj, sj)) in w.iter_mut().zip(&scales).enumerate() {
+        *wj += kick * sj * (1.0 + j as f64).sin();
     }
+    let mut z = vec![0.0; m.map.layout.dim()];
+    m.coordinates.embed(&w, &mut z);
     write_state(&mut sim, &m.map.layout, &z);
     let wall = plant.wall();
     let star = wall.from_env(m.offset.0, m.offset.1) + wall.contact();
@@ -244,7 +246,8 @@ fn linearised_map_predicts_long_runs_near_the_steady_state() {
         let mut c = Hybrid::new(lin.laws(), FixedDuty(duty), p as u32);
         let mut sim = Simulation::new(&plant, &mut c, &task, &lin.sim);
         let layout = m.map.layout;
-        let scales = arm_scales(&layout, lin.sim.timing.sample_period);
+        let coords = m.coordinates;
+        let scales = coords.scales(lin.sim.timing.sample_period);
         // 1e-6 of the scales, less if the deviation will grow.
         let kick = 1e-6 * m.spectral_radius().powi(-(periods as i32)).min(1.0);
         let dz: Vec<f64> = scales
@@ -252,25 +255,28 @@ fn linearised_map_predicts_long_runs_near_the_steady_state() {
             .enumerate()
             .map(|(j, sj)| kick * sj * (1.0 + j as f64).sin())
             .collect();
-        let z0: Vec<f64> = m
+        let w0: Vec<f64> = m
             .fixed_point
             .z
             .iter()
             .zip(&dz)
             .map(|(a, b)| a + b)
             .collect();
-        write_state(&mut sim, &layout, &z0);
+        let mut z = vec![0.0; layout.dim()];
+        coords.embed(&w0, &mut z);
+        write_state(&mut sim, &layout, &z);
         let mut pred = nalgebra::DVector::from_vec(dz);
         let (mut worst, mut size) = (0.0f64, 0.0f64);
-        let mut z = vec![0.0; layout.dim()];
+        let mut w = vec![0.0; coords.dim()];
         for _ in 0..periods {
             for _ in 0..p {
                 sim.step(&mut ());
             }
             pred = &m.map.matrix * pred;
-            impadm::stability::read_state(&sim, &layout, &mut z);
-            for j in 0..layout.dim() {
-                let got = (z[j] - m.fixed_point.z[j]) / scales[j];
+            read_state(&sim, &layout, &mut z);
+            coords.project(&z, &mut w);
+            for j in 0..coords.dim() {
+                let got = (w[j] - m.fixed_point.z[j]) / scales[j];
                 let want = pred[j] / scales[j];
                 worst = worst.max((got - want).abs());
                 size = size.max(want.abs());

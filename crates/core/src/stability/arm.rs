@@ -21,9 +21,11 @@
 //!
 //! `Φ` is the central-difference Jacobian of [`run_period`] — the simulator's own
 //! [`Simulation::step`](crate::sim::Simulation::step) — at `z*`, with per-component steps
-//! `η s_j` ([`arm_scales`], [`LinearisationOptions`]). The state is the mass's, with vectors:
+//! `η s_j` ([`ArmCoordinates::scales`], [`LinearisationOptions`]). The state is the mass's, with vectors:
 //! `(q1, q2, q̇1, q̇2)`, the delay line of Cartesian force samples (`⌊T_d/h⌋ + 2` of them, two
-//! components each), and for `n = 1` only the admittance model's `(ε, ε̇)` (four components).
+//! components each), and for `n = 1` only the admittance model's `(ε, ε̇)` (four components);
+//! the map works in the subspace where each force sample is along the wall's normal, which
+//! holds its whole image ([`ArmCoordinates`]).
 
 use super::grid::{Duties, for_each_point};
 use super::linearise::{FixedPoint, LinearisationOptions, central_jacobian, fixed_point};
@@ -36,6 +38,7 @@ use crate::policy::{FixedDuty, quantize};
 use crate::profile::{CommandProfile, Stiffness};
 use crate::sim::Simulation;
 use crate::timing::Timing;
+use nalgebra::Vector2;
 
 impl VectorState for ArmAdmittance {
     const DIM: usize = 4;
@@ -96,38 +99,140 @@ pub fn arm_setup_at(
     Ok(s)
 }
 
-/// The scale `s_j` of each component of the arm's state vector, in its unit: a joint angle of
-/// 1 rad; a joint rate of 0.1 rad per sample period `T` (100 rad/s at 1 ms); a force sample of
-/// `(1 kg)(1 m)/T²` (the force that moves 1 kg by 1 m in one sample squared, so a force step
-/// moves the arm about as much as an angle step, well above the rounding of the absolute
-/// angles); an admittance offset of 1 m and a rate of 1 m per `T`. They set the difference
-/// steps (`η s_j`) and the fixed point's tolerance.
+/// The coordinates of the arm's period map: the simulator's state vector ([`StateLayout`]),
+/// with each force sample of the delay line replaced by its normal component `n̂ · F` when the
+/// whole line is rewritten within one period.
 ///
-/// The rate's scale is smaller than `1/T` because Coriolis and `J̇ q̇` are quadratic in `q̇`:
-/// with `1/T` the central differences' `O(ε²)` error in the impedance loop was 1.3e-9 relative
-/// in `ρ` at `η = 1e-5`, with `0.1/T` it is below 1e-10 (measured in `stability_arm_pure`).
-pub fn arm_scales(layout: &StateLayout, sample_period: f64) -> Vec<f64> {
-    let t = sample_period;
-    let mut s = Vec::with_capacity(layout.dim());
-    s.extend([1.0, 1.0, 0.1 / t, 0.1 / t]);
-    s.extend(std::iter::repeat_n(
-        1.0 / (t * t),
-        layout.force * layout.history,
-    ));
-    if layout.admittance > 0 {
-        s.extend([1.0, 1.0, 1.0 / t, 1.0 / t]);
+/// The wall pushes along its normal only (`F_ext = −k_e n̂ n̂ᵀ (p − p_c)`), so every force
+/// sample the simulator records is a multiple of `n̂`. If the line holds no more plant steps
+/// than a period has, every sample at a period boundary was recorded during the period: the
+/// period map's image lies in the subspace `V` of states whose force samples are along `n̂`,
+/// and in a basis `(V, V^⊥)` its Jacobian is `[[A, B], [0, 0]]`. Its eigenvalues are those of
+/// `A` — the map restricted to `V` — and zeros, so the analysis works in `V`: about half the
+/// dimension (26 instead of 48 at `T_d = 2 ms`), half the runs. A longer delay line keeps all
+/// components (`reduced = false`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmCoordinates {
+    /// The simulator's state layout.
+    pub layout: StateLayout,
+    /// `n̂`.
+    pub normal: Vector2<f64>,
+    /// Whether the force samples are reduced to their normal components.
+    pub reduced: bool,
+}
+
+impl ArmCoordinates {
+    /// The coordinates for `layout` with wall normal `normal`, reduced if the delay line of
+    /// `history_steps ≤ period_steps` plant steps is rewritten within a period.
+    pub fn new(layout: StateLayout, normal: Vector2<f64>, period_steps: usize) -> Self {
+        Self {
+            layout,
+            normal,
+            reduced: layout.force == 2 && layout.history <= period_steps,
+        }
     }
-    s.extend(std::iter::repeat_n(1.0 / (t * t), layout.effort));
-    s
+
+    /// Components per force sample in these coordinates.
+    fn per_force(&self) -> usize {
+        if self.reduced { 1 } else { self.layout.force }
+    }
+
+    /// The dimension.
+    pub fn dim(&self) -> usize {
+        let l = &self.layout;
+        l.plant + self.per_force() * l.history + l.admittance + l.effort
+    }
+
+    /// The simulator's state vector `z` (length `layout.dim()`) of coordinates `w`.
+    pub fn embed(&self, w: &[f64], z: &mut [f64]) {
+        let l = &self.layout;
+        if !self.reduced {
+            z.copy_from_slice(w);
+            return;
+        }
+        let (p, h) = (l.plant, l.history);
+        z[..p].copy_from_slice(&w[..p]);
+        for j in 0..h {
+            z[p + 2 * j] = self.normal[0] * w[p + j];
+            z[p + 2 * j + 1] = self.normal[1] * w[p + j];
+        }
+        z[p + 2 * h..].copy_from_slice(&w[p + h..]);
+    }
+
+    /// The coordinates `w` of the simulator's state vector `z` (the normal components of its
+    /// force samples).
+    pub fn project(&self, z: &[f64], w: &mut [f64]) {
+        let l = &self.layout;
+        if !self.reduced {
+            w.copy_from_slice(z);
+            return;
+        }
+        let (p, h) = (l.plant, l.history);
+        w[..p].copy_from_slice(&z[..p]);
+        for j in 0..h {
+            w[p + j] = self.normal[0] * z[p + 2 * j] + self.normal[1] * z[p + 2 * j + 1];
+        }
+        w[p + h..].copy_from_slice(&z[p + 2 * h..]);
+    }
+
+    /// The scale `s_j` of each coordinate, in its unit: a joint angle of 1 rad; a joint rate
+    /// of 0.1 rad per sample period `T` (100 rad/s at 1 ms); a force sample (or its normal
+    /// component) of `(1 kg)(1 m)/T²` (the force that moves 1 kg by 1 m in one sample squared,
+    /// so a force step moves the arm about as much as an angle step, well above the rounding
+    /// of the absolute angles); an admittance offset of 1 m and a rate of 1 m per `T`. They set
+    /// the difference steps (`η s_j`) and the fixed point's tolerance.
+    ///
+    /// The rate's scale is smaller than `1/T` because Coriolis and `J̇ q̇` are quadratic in
+    /// `q̇`: with `1/T` the central differences' `O(ε²)` error in the impedance loop was 1.3e-9
+    /// relative in `ρ` at `η = 1e-5`, with `0.1/T` it is below 1e-10 (measured in
+    /// `stability_arm_pure`).
+    pub fn scales(&self, sample_period: f64) -> Vec<f64> {
+        let t = sample_period;
+        let l = &self.layout;
+        let mut s = Vec::with_capacity(self.dim());
+        s.extend([1.0, 1.0, 0.1 / t, 0.1 / t]);
+        s.extend(std::iter::repeat_n(
+            1.0 / (t * t),
+            self.per_force() * l.history,
+        ));
+        if l.admittance > 0 {
+            s.extend([1.0, 1.0, 1.0 / t, 1.0 / t]);
+        }
+        s.extend(std::iter::repeat_n(1.0 / (t * t), l.effort));
+        s
+    }
+
+    /// The coordinates' names: `q1, q2, q1dot, q2dot`, `force[-jh].n` (normal) or
+    /// `force[-jh].c`, the admittance state's.
+    pub fn labels(&self) -> Vec<String> {
+        let mut l = labels::<ArmAdmittance>(&self.layout);
+        for (a, name) in l.iter_mut().zip(["q1", "q2", "q1dot", "q2dot"]) {
+            *a = name.into();
+        }
+        if self.reduced {
+            let p = self.layout.plant;
+            let h = self.layout.history;
+            let forces: Vec<String> = (0..h)
+                .map(|j| format!("force[-{}h].n", h - 1 - j))
+                .collect();
+            l.splice(p..p + 2 * h, forces);
+        }
+        l
+    }
 }
 
 /// The arm's linearised period map and the point it was linearised about.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmPeriodMap {
-    /// `Φ = ∂F/∂z` at `z*`, with its layout and labels.
+    /// `Φ = ∂F/∂w` at `w*`, in the coordinates [`coordinates`](Self::coordinates), with its
+    /// labels; `map.layout` is the simulator's state layout.
     pub map: PeriodMap,
-    /// `z*` and how it was found.
+    /// The coordinates of `Φ`.
+    pub coordinates: ArmCoordinates,
+    /// `w*` and how it was found (in the coordinates of `Φ`).
     pub fixed_point: FixedPoint,
+    /// `z*`, the simulator's state vector at the fixed point (layout `map.layout`).
+    pub steady_state: Vec<f64>,
     /// The end effector at `z*` relative to the contact point, in the wall's frame:
     /// `(n̂ · (p* − p_c), t̂ · (p* − p_c))` (m).
     pub offset: (f64, f64),
@@ -160,43 +265,51 @@ pub fn arm_period_map_with(
         ));
     }
     let lin = arm_linear_setup(setup)?;
-    let period = lin.sim.timing.period_samples;
+    let timing = lin.sim.timing;
+    let period = timing.period_samples;
     let adm = quantize(duty, period);
     let plant = lin.plant();
     let task = lin.task();
     let mut c = Hybrid::new(lin.laws(), FixedDuty(duty), period);
     let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, adm == period);
+    let steps_per_period = period as usize * timing.substeps as usize;
+    let coords = ArmCoordinates::new(layout, plant.wall().normal(), steps_per_period);
     // The initial configuration at rest, as the simulator holds it at t = 0.
-    let mut z0 = vec![0.0; layout.dim()];
+    let mut z = vec![0.0; layout.dim()];
     read_state(
         &Simulation::new(&plant, &mut c, &task, &lin.sim),
         &layout,
-        &mut z0,
+        &mut z,
     );
-    let scales = arm_scales(&layout, lin.sim.timing.sample_period);
-    let mut f = |z: &[f64], out: &mut [f64]| {
-        run_period(&plant, &mut c, &task, &lin.sim, &layout, z, out);
+    let mut w0 = vec![0.0; coords.dim()];
+    coords.project(&z, &mut w0);
+    let scales = coords.scales(timing.sample_period);
+    let mut z_out = vec![0.0; layout.dim()];
+    let mut f = |w: &[f64], out: &mut [f64]| {
+        coords.embed(w, &mut z);
+        run_period(&plant, &mut c, &task, &lin.sim, &layout, &z, &mut z_out);
+        coords.project(&z_out, out);
     };
-    let fp = fixed_point(&mut f, &z0, &scales, opts);
+    let fp = fixed_point(&mut f, &w0, &scales, opts);
     let steps: Vec<f64> = scales.iter().map(|s| s * opts.rel_step).collect();
     let matrix = central_jacobian(&mut f, &fp.z, &steps);
-    let mut labels = labels::<ArmAdmittance>(&layout);
-    for (l, name) in labels.iter_mut().zip(["q1", "q2", "q1dot", "q2dot"]) {
-        *l = name.into();
-    }
+    let mut steady_state = vec![0.0; layout.dim()];
+    coords.embed(&fp.z, &mut steady_state);
     let x = nalgebra::Vector4::new(fp.z[0], fp.z[1], fp.z[2], fp.z[3]);
     let wall = plant.wall();
     let offset = wall.to_env(&(plant.position(&x) - wall.contact()));
     Ok(ArmPeriodMap {
         map: PeriodMap {
             matrix,
-            labels,
+            labels: coords.labels(),
             layout,
             duty: f64::from(adm) / f64::from(period),
             period_samples: period,
             admittance_samples: adm,
         },
+        coordinates: coords,
         fixed_point: fp,
+        steady_state,
         offset,
     })
 }

@@ -35,7 +35,7 @@ pub struct LinearisationOptions {
 impl LinearisationOptions {
     /// `η = 1e-5`, tolerance `1e-12`, at most 60 Newton steps.
     ///
-    /// `η = 1e-5`: with the arm's scales ([`arm_scales`](super::arm_scales)) the
+    /// `η = 1e-5`: with the arm's scales ([`ArmCoordinates::scales`](super::ArmCoordinates::scales)) the
     /// central-difference Jacobian's spectral radius agrees with the linearisation built by
     /// hand to below 4e-10 relative (measured, `stability_arm_pure`, stiffness 10–8000 N/m,
     /// delays 0–3 ms). The error is `O(η²)` above (1e-8 at `η = 1e-4`, 1e-6 at 1e-3) and
