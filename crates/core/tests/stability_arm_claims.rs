@@ -163,9 +163,11 @@ fn claim_arm_instabilities_appear_in_stiff_environments_with_n_close_to_one() {
             "T_d {d}: {limits:?}"
         );
         // Where the arm disagrees with the 1-DOF mass: with a delay even pure impedance goes
-        // unstable in stiff contact (the model error M̂ ≠ M makes the impedance law feed the
-        // delayed force back, which m̂ = M_d avoids for the mass): from 9000 N/m at 2 ms,
-        // 7000 at 3 ms; never up to 20 000 N/m without delay.
+        // unstable in stiff contact, from 9000 N/m at 2 ms, 7000 at 3 ms (never up to
+        // 20 000 N/m without delay). The computed torque applies the Cartesian force
+        // (Λ̂/M_d − 1) F̃ + …, and the arm's model inertia along the wall normal,
+        // Λ̂_n ≈ 2.8 kg at q(0), is far from M_d = 1 kg: the delayed force is fed back with
+        // gain ≈ 1.8, where the mass's m̂ = M_d makes that gain zero.
         assert_eq!(
             first(0.0),
             [None, Some(9000.0), Some(7000.0)][i],

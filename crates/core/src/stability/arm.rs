@@ -14,8 +14,9 @@
 //! point. The analysis linearises about that orbit: `z*` is found by Newton's method on
 //! `F(z) − z` from the initial configuration at rest ([`fixed_point`]), which converges whether
 //! the orbit is stable or not, and [`ArmPeriodMap::offset`] reports how far it is from the
-//! contact point (about 1 mm normal and 1 cm tangential at the nominal parameters; zero with an
-//! exact model or `g = 0`, where the initial configuration is the equilibrium). Keeping the model
+//! contact point (at the nominal parameters 1.8 cm along the wall, and into it 8 mm at 10 N/m,
+//! 0.1 mm at 8000 N/m; zero with an exact model or `g = 0`, where the initial configuration is
+//! the equilibrium). Keeping the model
 //! error rather than setting `model = plant` keeps what the model error does to the loop (the
 //! force feedback through `M̂ J⁻¹ M_d⁻¹ − Jᵀ`, as `m̂` does for the mass).
 //!
