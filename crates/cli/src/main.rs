@@ -4,6 +4,7 @@
 mod output;
 mod reproduce;
 mod simulate;
+mod stability;
 mod sweep;
 mod trace;
 
@@ -54,6 +55,21 @@ enum Command {
     /// thesis's stated outcome next to what we measured, and whether each claim holds. The page
     /// is self-contained (no network), images are referenced relatively.
     Reproduce(reproduce::Args),
+    /// Map the spectral radius ρ of the closed loop over stiffness, duty, period and delay.
+    ///
+    /// With friction and noise off, a constant stiffness k_e and a fixed duty n, the closed loop
+    /// over one switching period δ is a map of its complete state (plant, force-sensor delay
+    /// line, admittance model); ρ < 1 is stable, and a deviation decays like ρ per period. For
+    /// the mass the map is exact (built from the simulator's own step); for the arm it is
+    /// linearised about its periodic steady state with the command at the contact point.
+    /// Writes into DIR (default `results/<config stem>`): `rho.csv` (columns
+    /// `period,delay,stiffness,duty,rho`, SI units, then extras: the thesis's eq 4.6 for the
+    /// mass, the linearisation point for the arm), `summary.json` (per δ and T_d: the largest
+    /// stable n per stiffness, the first unstable stiffness per n), `stability.resolved.toml`,
+    /// a heat map of ρ over (k_e, n) with the ρ = 1 contour per δ and T_d
+    /// (`rho_period<δ>ms_delay<T_d>ms.png/.svg`) and `max_stable_duty.png/.svg`. Output is
+    /// staged and moved into DIR only when complete.
+    Stability(stability::Args),
 }
 
 fn main() -> ExitCode {
@@ -62,6 +78,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Sweep(args) => sweep::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Stability(args) => stability::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
