@@ -287,7 +287,7 @@ fn per_run_panel(
         y_label: y_label.into(),
         ..Panel::default()
     };
-    for r in results {
+    for (index, r) in results.iter().enumerate() {
         let y = r.trace.column(name);
         if y.is_empty() {
             continue;
@@ -299,11 +299,13 @@ fn per_run_panel(
             e.iter().position(|v| v.abs() > limit).unwrap_or(y.len())
         };
         let t = r.trace.column("t");
-        panel.series.push(Series::new(
+        let mut series = Series::new(
             legend(r),
             t[..n].to_vec(),
             y[..n].iter().map(|v| v * scale).collect(),
-        ));
+        );
+        series.color = Some(index);
+        panel.series.push(series);
     }
     panel
 }
@@ -321,6 +323,7 @@ pub fn error_figure(title: &str, results: &[RunResult]) -> Figure {
             first.trace.column("x_ref"),
         );
         reference.dashed = true;
+        reference.color = Some(6); // black
         pos.series.push(reference);
     }
     let mut panels = vec![err, pos];

@@ -17,6 +17,8 @@ pub struct Series {
     pub y: Vec<f64>,
     /// Draw dashed (for references and thresholds).
     pub dashed: bool,
+    /// Palette index, so one run keeps its colour across panels; by position if `None`.
+    pub color: Option<usize>,
 }
 
 impl Series {
@@ -27,6 +29,7 @@ impl Series {
             x,
             y,
             dashed: false,
+            color: None,
         }
     }
 }
@@ -170,7 +173,7 @@ fn draw_panel<DB: DrawingBackend>(
         .draw()
         .map_err(|e| e.to_string())?;
     for (i, s) in panel.series.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
+        let color = PALETTE[s.color.unwrap_or(i) % PALETTE.len()];
         let pts: Vec<(f64, f64)> =
             s.x.iter()
                 .zip(&s.y)
