@@ -13,6 +13,7 @@
 //! * [`policy`] — the duty-cycle policies and the quantiser.
 //! * [`sensor`], [`profile`], [`reference`], [`cost`], [`integrate`] — the parts the simulator uses.
 //! * [`sim`] — the one loop that owns time: the two-rate digital loop of SPEC §1.
+//! * [`train`] — offline training of the neural duty policy: fitness, batched kernels, optimisers.
 //!
 //! ```
 //! use impadm::mass::{MassSetup, ControllerKind};
@@ -39,6 +40,7 @@ pub mod sensor;
 pub mod sim;
 pub mod target;
 pub mod timing;
+pub mod train;
 
 pub use error::{Fault, ParamError};
 pub use timing::Timing;

@@ -1,0 +1,412 @@
+//! The batched 1-DOF kernel: `W` runs of one training run's environment, each with its own duty
+//! policy, stepped together in structure-of-arrays lanes.
+//!
+//! It computes, lane by lane and operation by operation, what [`crate::sim::simulate`] computes
+//! for [`crate::control::Hybrid`] on [`crate::mass::MassPlant`] (SPEC §1–5): the same RK4 stages,
+//! the same delay line, the same noise draws, the same transfer and the same cost sum, so its
+//! costs equal the scalar simulator's bit for bit (the tests check it). What makes it fast:
+//!
+//! * what does not depend on the policy is computed once per training run: the reference
+//!   trajectory `x_r(t_k)`, the command `x_0(t_k)` and the noise `σ z_k`;
+//! * the lanes of a block share the run, so the stiffness, the reference, the command, the noise
+//!   and the switching slot are scalars broadcast to every lane; only the state, the phase and
+//!   the policy differ;
+//! * the phase and the friction sign are branch-free selects, so one instruction stream serves
+//!   impedance and admittance lanes;
+//! * the policy (the only transcendental work) is evaluated once per switching period.
+
+use super::{LaneDuty, LaneResult};
+use crate::integrate::Zoh2;
+use crate::mass::MassSetup;
+use crate::policy::quantize;
+use crate::profile::Ref1;
+use crate::reference::Reference;
+use crate::train::lanes::{Lanes, Mask, any, and, not};
+use rand::RngExt;
+use rand::SeedableRng;
+use rand::rngs::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+/// Lanes per block.
+pub const WIDTH: usize = 16;
+
+type L = Lanes<WIDTH>;
+type M = Mask<WIDTH>;
+
+/// The constants every run of a 1-DOF training set shares, as the scalar code computes them.
+#[derive(Debug, Clone, Copy)]
+struct Consts {
+    samples: usize,
+    dt: f64,
+    h: f64,
+    half: f64,
+    h6: f64,
+    substeps: u32,
+    period: u32,
+    kp: f64,
+    kv: f64,
+    inv_m: f64,
+    neg_cv: f64,
+    fc: f64,
+    model_mass: f64,
+    ratio: f64,
+    ratio_m1: f64,
+    dd: f64,
+    kd: f64,
+    inv_dt: f64,
+    kv_over_model: f64,
+    zoh: Zoh2,
+    delay_whole: usize,
+    delay_frac: f64,
+    noisy: bool,
+    bound: f64,
+}
+
+/// What one training run contributes that does not depend on the policy.
+#[derive(Debug, Clone)]
+struct Run {
+    neg_ke: f64,
+    /// `x_r(t_k)`, `k = 0 … N`.
+    xr: Vec<f64>,
+    /// `x_0(t_k)` with derivatives, `k = 0 … N−1`.
+    cmd: Vec<Ref1>,
+    /// `σ z_k`, `k = 0 … N` (empty without noise).
+    noise: Vec<f64>,
+}
+
+/// The 1-DOF kernel for a list of setups (one per training run; they must share everything but
+/// the stiffness, command, seed and stream).
+#[derive(Debug, Clone)]
+pub struct MassKernel {
+    c: Consts,
+    runs: Vec<Run>,
+}
+
+impl MassKernel {
+    /// Precomputes the reference, command and noise of each setup.
+    ///
+    /// # Panics
+    /// If a setup's stiffness is not constant (the training set's are), or the setups differ in
+    /// anything but stiffness, command, seed and stream.
+    pub fn new(setups: &[MassSetup]) -> Self {
+        let first = &setups[0];
+        let sim = first.sim;
+        let t = sim.timing;
+        let h = t.plant_step();
+        let laws = first.laws();
+        let g = first.target;
+        let steps = sim.sensor.delay / h;
+        let rounded = steps.round();
+        let (whole, frac) = if (steps - rounded).abs() < 1e-9 {
+            (rounded as usize, 0.0)
+        } else {
+            (steps.floor() as usize, steps - steps.floor())
+        };
+        let ratio = first.model_mass / g.inertia;
+        let c = Consts {
+            samples: sim.samples,
+            dt: t.sample_period,
+            h,
+            half: 0.5 * h,
+            h6: h / 6.0,
+            substeps: t.substeps,
+            period: t.period_samples,
+            kp: first.servo.kp,
+            kv: first.servo.kv,
+            inv_m: 1.0 / first.plant.mass,
+            neg_cv: -first.plant.viscous,
+            fc: first.plant.coulomb,
+            model_mass: first.model_mass,
+            ratio,
+            ratio_m1: ratio - 1.0,
+            dd: g.damping,
+            kd: g.stiffness,
+            inv_dt: 1.0 / t.sample_period,
+            kv_over_model: first.servo.kv / first.model_mass,
+            zoh: Zoh2::new(g.inertia, g.damping, g.stiffness, t.sample_period),
+            delay_whole: whole,
+            delay_frac: frac,
+            noisy: sim.sensor.noise > 0.0,
+            bound: sim.divergence_bound,
+        };
+        debug_assert_eq!(laws.target, g);
+        let runs = setups
+            .iter()
+            .map(|s| {
+                assert!(
+                    s.plant == first.plant
+                        && s.model_mass == first.model_mass
+                        && s.target == first.target
+                        && s.servo == first.servo
+                        && s.sim.timing == sim.timing
+                        && s.sim.samples == sim.samples
+                        && s.sim.sensor == sim.sensor
+                        && s.sim.divergence_bound == sim.divergence_bound,
+                    "the runs of a batch share all but stiffness, command and noise stream"
+                );
+                Run::new(s)
+            })
+            .collect();
+        Self { c, runs }
+    }
+
+    /// Number of runs.
+    pub fn runs(&self) -> usize {
+        self.runs.len()
+    }
+
+    /// Simulates run `run` for up to `WIDTH` policies (`duties`), calling `observe(k, x, v, alive)`
+    /// at every sample that is measured.
+    pub fn block<O: FnMut(usize, &L, &L, &M)>(
+        &self,
+        run: usize,
+        duties: &[LaneDuty],
+        mut observe: O,
+    ) -> [LaneResult; WIDTH] {
+        assert!(!duties.is_empty() && duties.len() <= WIDTH);
+        let c = &self.c;
+        let r = &self.runs[run];
+        let lane = |i: usize| &duties[i.min(duties.len() - 1)];
+        let nk = r.neg_ke;
+        let n = c.samples;
+        let p = c.period;
+        // Lane state.
+        let mut x = L::splat(0.0);
+        let mut v = L::splat(0.0);
+        let mut ae = L::splat(0.0);
+        let mut aed = L::splat(0.0);
+        let mut last_effort = L::splat(0.0);
+        let mut last_adm: M = [false; WIDTH];
+        let mut last_imp: M = [false; WIDTH];
+        let mut start = [0u32; WIDTH];
+        let mut alive: M = [true; WIDTH];
+        let mut samples = [0usize; WIDTH];
+        let (mut sum, mut first, mut last) = (L::splat(0.0), L::splat(0.0), L::splat(0.0));
+        // The force delay line at the plant step (as `ForceSensor`), shared index, lane values.
+        let len = c.delay_whole + 2;
+        let mut ring = vec![L::splat(0.0); len];
+        ring[0] = nk * x;
+        let (mut head, mut filled) = (0usize, 1usize);
+        let back = |ring: &[L], head: usize, filled: usize, b: usize| {
+            if b >= filled {
+                L::splat(0.0)
+            } else {
+                ring[(head + len - b) % len]
+            }
+        };
+        let mut slot = 0u32;
+        for k in 0..=n {
+            // Divergence: a lane that leaves the bound or turns non-finite stops counting.
+            for i in 0..WIDTH {
+                if alive[i]
+                    && (!x.0[i].is_finite() || !v.0[i].is_finite() || x.0[i].abs() > c.bound)
+                {
+                    alive[i] = false;
+                    x.0[i] = 0.0;
+                    v.0[i] = 0.0;
+                    ae.0[i] = 0.0;
+                    aed.0[i] = 0.0;
+                    last_effort.0[i] = 0.0;
+                } else if alive[i] {
+                    samples[i] += 1;
+                }
+            }
+            if !any(&alive) {
+                break;
+            }
+            observe(k, &x, &v, &alive);
+            // Cost (eq 4.1, trapezoid): the sum of e², with the first and last terms kept.
+            let err = x - r.xr[k];
+            let e2 = err * err;
+            if k == 0 {
+                first = e2;
+            }
+            last = e2;
+            sum = sum + e2;
+            // Sensor: delayed true force plus this sample's noise.
+            let a = back(&ring, head, filled, c.delay_whole);
+            let mut meas = if c.delay_frac == 0.0 {
+                a
+            } else {
+                a * (1.0 - c.delay_frac)
+                    + back(&ring, head, filled, c.delay_whole + 1) * c.delay_frac
+            };
+            if c.noisy {
+                meas = meas + r.noise[k];
+            }
+            if k == n {
+                break;
+            }
+            let cmd = r.cmd[k];
+            // The duty is chosen at the period's first sample and held (eq 2.9).
+            if slot == 0 {
+                for i in 0..WIDTH {
+                    let na = match lane(i) {
+                        LaneDuty::Fixed(na) => *na,
+                        LaneDuty::Neural(net) => {
+                            quantize(net.eval(&[x.0[i], v.0[i], meas.0[i]]), p)
+                        }
+                    };
+                    start[i] = p - na;
+                }
+            }
+            let mut adm: M = [false; WIDTH];
+            for i in 0..WIDTH {
+                adm[i] = slot >= start[i];
+            }
+            slot += 1;
+            if slot == p {
+                slot = 0;
+            }
+            // Impedance law (eq 2.5 with the model mass).
+            let f = (c.ratio_m1 * meas + c.model_mass * cmd.acc)
+                - c.ratio * (c.dd * (v - cmd.vel) + c.kd * (x - cmd.pos));
+            // The admittance state: kept, transferred from impedance (eq 2.12–2.13), or, at a
+            // run's first sample, the plant's.
+            let (e, ed) = if k == 0 {
+                (x - cmd.pos, v - cmd.vel)
+            } else {
+                let transfer = and(&adm, &last_imp);
+                if any(&transfer) {
+                    let rate = (f - last_effort) * c.inv_dt;
+                    let xd = x + (f + c.kv * v) / c.kp;
+                    let vd = v + (rate + c.kv_over_model * (f + meas)) / c.kp;
+                    (
+                        L::select(&last_adm, ae, xd - cmd.pos),
+                        L::select(&last_adm, aed, vd - cmd.vel),
+                    )
+                } else {
+                    (ae, aed)
+                }
+            };
+            let spx = cmd.pos + e;
+            let spv = cmd.vel + ed;
+            let z = &c.zoh;
+            ae = (z.phi[(0, 0)] * e + z.phi[(0, 1)] * ed) + z.gamma[0] * meas;
+            aed = (z.phi[(1, 0)] * e + z.phi[(1, 1)] * ed) + z.gamma[1] * meas;
+            last_effort = L::select(&adm, last_effort, f);
+            last_adm = adm;
+            last_imp = not(&adm);
+            // Plant: substeps RK4 steps with the command held, the force recorded after each.
+            let held = Held {
+                adm: &adm,
+                spx,
+                spv,
+                f,
+            };
+            let t = k as f64 * c.dt;
+            for s in 0..c.substeps {
+                let ts = t + f64::from(s) * c.h;
+                let tau = [ts - t, (ts + c.half) - t, (ts + c.h) - t];
+                (x, v) = rk4(c, nk, &held, x, v, tau);
+                head += 1;
+                if head == len {
+                    head = 0;
+                }
+                ring[head] = nk * x;
+                if filled < len {
+                    filled += 1;
+                }
+            }
+        }
+        let mut out = [LaneResult::default(); WIDTH];
+        for i in 0..WIDTH {
+            let finished = alive[i];
+            out[i] = LaneResult {
+                cost: finished.then(|| {
+                    if samples[i] < 2 {
+                        0.0
+                    } else {
+                        0.5 * c.dt * (sum.0[i] - 0.5 * (first.0[i] + last.0[i]))
+                    }
+                }),
+                samples: samples[i],
+            };
+        }
+        out
+    }
+}
+
+impl Run {
+    fn new(s: &MassSetup) -> Self {
+        let sim = &s.sim;
+        let t = sim.timing;
+        let h = t.plant_step();
+        let ke = s
+            .stiffness
+            .constant()
+            .expect("a training run has a constant stiffness");
+        let task = s.task();
+        let n = sim.samples;
+        // The reference, integrated exactly as the simulator integrates it.
+        let mut reference = Reference::new(task.target);
+        let mut xr = Vec::with_capacity(n + 1);
+        let mut cmd = Vec::with_capacity(n);
+        for k in 0..=n {
+            xr.push(reference.position());
+            if k == n {
+                break;
+            }
+            let tk = k as f64 * t.sample_period;
+            cmd.push(task.command.eval(tk));
+            for st in 0..t.substeps {
+                reference.step(tk + f64::from(st) * h, h, &s.stiffness, &task.command);
+            }
+        }
+        // The sensor's draws: one standard normal per sample, scaled by σ.
+        let noise = if sim.sensor.noise > 0.0 {
+            let mut rng = ChaCha8Rng::seed_from_u64(sim.seed);
+            rng.set_stream(sim.stream);
+            (0..=n)
+                .map(|_| {
+                    let z: f64 = rng.sample(StandardNormal);
+                    sim.sensor.noise * z
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Self {
+            neg_ke: -ke,
+            xr,
+            cmd,
+            noise,
+        }
+    }
+}
+
+/// The drive's command held over one sample, in every lane.
+#[derive(Clone, Copy)]
+struct Held<'a> {
+    adm: &'a M,
+    spx: L,
+    spv: L,
+    f: L,
+}
+
+/// `ẍ` of the plant (eq 2.17) at stage time offset `tau` from the sample: `m ẍ = F + F_ext + F_f`
+/// with the drive's force `F` the held impedance command or the servo (eq 2.6) on the
+/// first-order-hold set-point.
+#[inline(always)]
+fn acc(c: &Consts, nk: f64, u: &Held<'_>, tau: f64, x: L, v: L) -> L {
+    let servo = c.kp * ((u.spx + u.spv * tau) - x) - c.kv * v;
+    let drive = L::select(u.adm, servo, u.f);
+    let fric = c.neg_cv * v - v.sign_times(c.fc);
+    ((drive + nk * x) + fric) * c.inv_m
+}
+
+/// One classic RK4 step of the plant in every lane (as [`crate::integrate::rk4`]).
+#[inline(always)]
+fn rk4(c: &Consts, nk: f64, u: &Held<'_>, x: L, v: L, tau: [f64; 3]) -> (L, L) {
+    let k1 = acc(c, nk, u, tau[0], x, v);
+    let (x2, v2) = (x + v * c.half, v + k1 * c.half);
+    let k2 = acc(c, nk, u, tau[1], x2, v2);
+    let (x3, v3) = (x + v2 * c.half, v + k2 * c.half);
+    let k3 = acc(c, nk, u, tau[1], x3, v3);
+    let (x4, v4) = (x + v3 * c.h, v + k3 * c.h);
+    let k4 = acc(c, nk, u, tau[2], x4, v4);
+    (
+        x + ((v + (v2 + v3) * 2.0) + v4) * c.h6,
+        v + ((k1 + (k2 + k3) * 2.0) + k4) * c.h6,
+    )
+}

@@ -1,0 +1,191 @@
+//! Batched fitness: many candidates × the training set's runs, in structure-of-arrays blocks
+//! spread over the cores with rayon.
+//!
+//! A block is one training run with up to `WIDTH` candidates in its lanes. Blocks are
+//! independent and each lane computes exactly what the scalar simulator computes, so the result
+//! does not depend on the thread count, the block size or which lane a candidate lands in.
+
+mod mass;
+
+pub use mass::{MassKernel, WIDTH as MASS_WIDTH};
+
+use super::fitness::{Candidate, Evaluation, simulate_set};
+use super::set::{PlantTemplate, TrainingSet};
+use crate::error::ParamError;
+use crate::policy::{NeuralPolicy, quantize};
+use rayon::prelude::*;
+
+/// How a lane chooses its duty: a network, or a fixed number of admittance samples per period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LaneDuty {
+    /// The neural policy, evaluated at each period's first sample.
+    Neural(NeuralPolicy),
+    /// `n_a = floor(n P + 0.5)` admittance samples in every period.
+    Fixed(u32),
+}
+
+/// A lane's outcome.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LaneResult {
+    /// `J` (m² s), or `None` if the run diverged.
+    pub cost: Option<f64>,
+    /// Samples measured before the run ended (as [`crate::sim::Outcome::samples`]).
+    pub samples: usize,
+}
+
+/// The plant-specific kernel.
+#[derive(Debug, Clone)]
+enum Kernel {
+    Mass(MassKernel),
+    /// The arm: the scalar simulator, one run per task.
+    ArmScalar,
+}
+
+/// The fitness of many candidates on one training set, computed in batches.
+#[derive(Debug, Clone)]
+pub struct BatchFitness {
+    set: TrainingSet,
+    kernel: Kernel,
+}
+
+impl BatchFitness {
+    /// Validates `set` and precomputes what its runs share (reference, command, noise).
+    pub fn new(set: TrainingSet) -> Result<Self, ParamError> {
+        set.validate()?;
+        let kernel = match &set.plant {
+            PlantTemplate::Mass(_) => {
+                let setups: Vec<_> = set
+                    .run_specs()
+                    .map(|r| set.mass_setup(&r).expect("mass plant"))
+                    .collect();
+                Kernel::Mass(MassKernel::new(&setups))
+            }
+            PlantTemplate::Arm(_) => Kernel::ArmScalar,
+        };
+        Ok(Self { set, kernel })
+    }
+
+    /// The training set.
+    pub fn set(&self) -> &TrainingSet {
+        &self.set
+    }
+
+    /// Per-run costs (`None`: did not finish), `[candidate][run]`.
+    ///
+    /// # Panics
+    /// If a neural candidate's input count is not the plant's.
+    pub fn costs(&self, candidates: &[Candidate]) -> Vec<Vec<Option<f64>>> {
+        let runs = self.set.runs();
+        let period = self.set.plant.sim().timing.period_samples;
+        for c in candidates {
+            if let Candidate::Neural(n) = c {
+                assert_eq!(n.inputs(), self.set.plant.inputs(), "network inputs");
+            }
+        }
+        let mut out = vec![vec![None; runs]; candidates.len()];
+        match &self.kernel {
+            Kernel::Mass(k) => {
+                let w = MASS_WIDTH;
+                let groups = candidates.len().div_ceil(w);
+                let results: Vec<(usize, usize, [LaneResult; MASS_WIDTH])> = (0..groups * runs)
+                    .into_par_iter()
+                    .map(|b| {
+                        let (g, r) = (b / runs, b % runs);
+                        let ke = self.set.run(r).stiffness;
+                        let lanes: Vec<LaneDuty> = candidates[g * w..((g + 1) * w).min(candidates.len())]
+                            .iter()
+                            .map(|c| lane_duty(c, ke, period))
+                            .collect();
+                        (g, r, k.block(r, &lanes, |_, _, _, _| {}))
+                    })
+                    .collect();
+                for (g, r, res) in results {
+                    for (i, lr) in res.iter().enumerate() {
+                        if let Some(row) = out.get_mut(g * w + i) {
+                            row[r] = lr.cost;
+                        }
+                    }
+                }
+            }
+            Kernel::ArmScalar => {
+                let cells: Vec<Option<f64>> = (0..candidates.len() * runs)
+                    .into_par_iter()
+                    .map(|j| {
+                        let (ci, r) = (j / runs, j % runs);
+                        let spec = self.set.run(r);
+                        let setup = self.set.arm_setup(&spec).expect("arm plant");
+                        let o = match candidates[ci].fixed_duty(spec.stiffness) {
+                            Some(n) => setup.run_hybrid(crate::policy::FixedDuty(n), &mut ()),
+                            None => match &candidates[ci] {
+                                Candidate::Neural(net) => setup.run_hybrid(*net, &mut ()),
+                                _ => unreachable!("every other candidate has a fixed duty"),
+                            },
+                        };
+                        o.cost
+                    })
+                    .collect();
+                for (j, c) in cells.into_iter().enumerate() {
+                    out[j / runs][j % runs] = c;
+                }
+            }
+        }
+        out
+    }
+
+    /// The evaluation of each candidate.
+    pub fn evaluate(&self, candidates: &[Candidate]) -> Vec<Evaluation> {
+        self.costs(candidates)
+            .iter()
+            .map(|c| Evaluation::from_costs(&self.set, c))
+            .collect()
+    }
+
+    /// `F` of each parameter vector (the objective the optimisers minimise). A vector that is
+    /// not a valid network (wrong length, non-finite values) gets the fitness of a candidate
+    /// whose every run failed.
+    pub fn fitness(&self, params: &[Vec<f64>]) -> Vec<f64> {
+        let inputs = self.set.plant.inputs();
+        let worst = self.set.penalty * self.set.stiffness.len() as f64;
+        let valid: Vec<Option<Candidate>> = params
+            .iter()
+            .map(|p| {
+                NeuralPolicy::from_params(inputs, p)
+                    .ok()
+                    .map(Candidate::Neural)
+            })
+            .collect();
+        let ok: Vec<Candidate> = valid.iter().flatten().cloned().collect();
+        let mut fit = self.evaluate(&ok).into_iter().map(|e| e.fitness);
+        valid
+            .iter()
+            .map(|v| match v {
+                Some(_) => fit.next().expect("one evaluation per valid vector"),
+                None => worst,
+            })
+            .collect()
+    }
+
+    /// The scalar reference for the same candidate (for tests and reports).
+    pub fn reference(&self, candidate: &Candidate) -> Result<Evaluation, ParamError> {
+        let outcomes = simulate_set(&self.set, candidate)?;
+        let costs: Vec<Option<f64>> = outcomes.iter().map(|o| o.cost).collect();
+        Ok(Evaluation::from_costs(&self.set, &costs))
+    }
+
+    /// The mass kernel, if the plant is the mass (for tests and benchmarks).
+    pub fn mass_kernel(&self) -> Option<&MassKernel> {
+        match &self.kernel {
+            Kernel::Mass(k) => Some(k),
+            Kernel::ArmScalar => None,
+        }
+    }
+}
+
+/// A candidate's lane duty on a run of stiffness `ke`.
+pub fn lane_duty(c: &Candidate, ke: f64, period: u32) -> LaneDuty {
+    match (c, c.fixed_duty(ke)) {
+        (Candidate::Neural(n), _) => LaneDuty::Neural(*n),
+        (_, Some(n)) => LaneDuty::Fixed(quantize(n, period)),
+        (_, None) => unreachable!("only the network has no fixed duty"),
+    }
+}

@@ -1,0 +1,18 @@
+//! Offline training of the neural duty policy (thesis §5.2, §5.4; SPEC §8).
+//!
+//! * [`set`] — the training set: a plant, the stiffnesses and steps, one noise stream per run.
+//! * [`fitness`] — `F = max(R_fwd, R_bwd)` (eq 5.6–5.8) with the scalar simulator, the reference.
+//! * [`kernel`] — the same fitness for many candidates at once, in structure-of-arrays lanes
+//!   spread over the cores.
+//! * [`lanes`] — the lane type the kernels are written in.
+//!
+//! Everything here is pure: no files, no printing; optimisers report through observers.
+
+pub mod fitness;
+pub mod kernel;
+pub mod lanes;
+pub mod set;
+
+pub use fitness::{Candidate, Evaluation, evaluate_reference, simulate_set};
+pub use kernel::BatchFitness;
+pub use set::{PlantTemplate, RunSpec, TrainingSet};

@@ -1,0 +1,225 @@
+//! The training set (thesis §5.2.1–5.2.3, §5.4; SPEC §8): a plant template, the stiffnesses and
+//! the command steps, each pair one run with its own fixed noise stream.
+//!
+//! Run `j = i·S + d` is stiffness `i` with step `d` (of `S` steps); its force noise is
+//! `ChaCha8Rng::seed_from_u64(noise_seed)` on stream `j`, so the fitness is a deterministic
+//! function of the policy, the same on every thread count and in every optimiser.
+
+use crate::arm::ArmSetup;
+use crate::error::{ParamError, finite, positive};
+use crate::mass::MassSetup;
+use crate::policy::NeuralPolicy;
+use crate::profile::{CommandProfile, Stiffness};
+use crate::sim::SimConfig;
+
+/// The plant every run of the set simulates; each run replaces its stiffness, command and noise
+/// stream.
+#[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // built once per training
+pub enum PlantTemplate {
+    /// The 1-DOF mass (thesis ch. 2).
+    Mass(MassSetup),
+    /// The 2-link arm (thesis ch. 3).
+    Arm(ArmSetup),
+}
+
+impl PlantTemplate {
+    /// The network's inputs for this plant: 3 (mass) or 6 (arm).
+    pub fn inputs(&self) -> usize {
+        match self {
+            PlantTemplate::Mass(_) => 3,
+            PlantTemplate::Arm(_) => 6,
+        }
+    }
+
+    /// The network's parameter count: 19 (mass) or 31 (arm).
+    pub fn parameter_count(&self) -> usize {
+        NeuralPolicy::parameter_count(self.inputs())
+    }
+
+    /// The clocks, sensor and divergence bound of every run.
+    pub fn sim(&self) -> &SimConfig {
+        match self {
+            PlantTemplate::Mass(s) => &s.sim,
+            PlantTemplate::Arm(s) => &s.sim,
+        }
+    }
+
+    /// `"mass"` or `"arm"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            PlantTemplate::Mass(_) => "mass",
+            PlantTemplate::Arm(_) => "arm",
+        }
+    }
+}
+
+/// One run of the set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSpec {
+    /// Index of the run, `i·S + d`.
+    pub index: usize,
+    /// Index of the stiffness.
+    pub stiffness_index: usize,
+    /// Index of the step.
+    pub step_index: usize,
+    /// `k_e` (N/m).
+    pub stiffness: f64,
+    /// The step's height (m).
+    pub step: f64,
+}
+
+/// The stiffnesses × steps over which the fitness is summed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainingSet {
+    /// The plant; its stiffness, command, seed and stream are replaced per run.
+    pub plant: PlantTemplate,
+    /// `k_e` values (N/m), constant over each run.
+    pub stiffness: Vec<f64>,
+    /// Step heights (m) from the contact point at `t = 0`: one reward per step (eq 5.6–5.7).
+    pub steps: Vec<f64>,
+    /// Seed of every run's noise generator.
+    pub noise_seed: u64,
+    /// The cost given to a run that diverged or failed (m² s): finite, so the fitness never is
+    /// NaN or infinite.
+    pub penalty: f64,
+}
+
+impl TrainingSet {
+    /// The default penalty of a diverged run (m² s). A run that finishes inside the default
+    /// divergence bound of 10 m costs at most `½ (10 + 0.5)² · 1 s ≈ 55`, so a diverged run
+    /// always costs more than any finished one.
+    pub const PENALTY: f64 = 100.0;
+
+    /// The thesis's default noise seed of the training runs.
+    pub const NOISE_SEED: u64 = 1;
+
+    /// The thesis's stiffnesses: 10 to 3210 N/m in steps of 200 (17 values, §5.2.2).
+    pub fn thesis_stiffnesses() -> Vec<f64> {
+        (0..17).map(|i| 10.0 + 200.0 * f64::from(i)).collect()
+    }
+
+    /// The thesis's set for `plant`: 17 stiffnesses, steps of +0.5 m and −0.5 m (§5.2.1).
+    pub fn thesis(plant: PlantTemplate) -> Self {
+        Self {
+            plant,
+            stiffness: Self::thesis_stiffnesses(),
+            steps: vec![0.5, -0.5],
+            noise_seed: Self::NOISE_SEED,
+            penalty: Self::PENALTY,
+        }
+    }
+
+    /// The thesis's 1-DOF set with the nominal mass (SPEC §3).
+    pub fn thesis_mass() -> Self {
+        Self::thesis(PlantTemplate::Mass(MassSetup::nominal(10.0)))
+    }
+
+    /// The thesis's 2-DOF set with the nominal arm (SPEC §6).
+    pub fn thesis_arm() -> Self {
+        Self::thesis(PlantTemplate::Arm(ArmSetup::nominal(10.0)))
+    }
+
+    /// Number of runs, stiffnesses × steps.
+    pub fn runs(&self) -> usize {
+        self.stiffness.len() * self.steps.len()
+    }
+
+    /// Run `index` (`i·S + d`).
+    ///
+    /// # Panics
+    /// If `index >= self.runs()`.
+    pub fn run(&self, index: usize) -> RunSpec {
+        let s = self.steps.len();
+        assert!(index < self.runs(), "run {index} of {}", self.runs());
+        RunSpec {
+            index,
+            stiffness_index: index / s,
+            step_index: index % s,
+            stiffness: self.stiffness[index / s],
+            step: self.steps[index % s],
+        }
+    }
+
+    /// Every run, in index order.
+    pub fn run_specs(&self) -> impl Iterator<Item = RunSpec> + '_ {
+        (0..self.runs()).map(|i| self.run(i))
+    }
+
+    /// The simulation settings of run `r`: the template's with this run's seed and stream.
+    pub fn sim_config(&self, r: &RunSpec) -> SimConfig {
+        let mut sim = *self.plant.sim();
+        sim.seed = self.noise_seed;
+        sim.stream = r.index as u64;
+        sim
+    }
+
+    /// The 1-DOF setup of run `r`, if the plant is the mass.
+    pub fn mass_setup(&self, r: &RunSpec) -> Option<MassSetup> {
+        let PlantTemplate::Mass(t) = &self.plant else {
+            return None;
+        };
+        let mut s = t.clone();
+        s.stiffness = Stiffness::Constant(r.stiffness);
+        s.command = CommandProfile::step(r.step);
+        s.sim = self.sim_config(r);
+        Some(s)
+    }
+
+    /// The arm setup of run `r`, if the plant is the arm.
+    pub fn arm_setup(&self, r: &RunSpec) -> Option<ArmSetup> {
+        let PlantTemplate::Arm(t) = &self.plant else {
+            return None;
+        };
+        let mut s = t.clone();
+        s.stiffness = Stiffness::Constant(r.stiffness);
+        s.command = CommandProfile::step(r.step);
+        s.sim = self.sim_config(r);
+        Some(s)
+    }
+
+    /// Checks the set: at least one stiffness and one step, stiffnesses `>= 0`, steps finite, a
+    /// penalty `> 0`, and every run's setup valid.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if self.stiffness.is_empty() {
+            return Err(ParamError::new("stiffness", 0.0, "needs at least one value"));
+        }
+        if self.steps.is_empty() {
+            return Err(ParamError::new("steps", 0.0, "needs at least one value"));
+        }
+        for (i, k) in self.stiffness.iter().enumerate() {
+            crate::error::non_negative(&format!("stiffness[{i}]"), *k)?;
+        }
+        for (i, a) in self.steps.iter().enumerate() {
+            finite(&format!("steps[{i}]"), *a)?;
+        }
+        positive("penalty", self.penalty)?;
+        for r in self.run_specs() {
+            match &self.plant {
+                PlantTemplate::Mass(_) => self.mass_setup(&r).map(|s| s.validate()),
+                PlantTemplate::Arm(_) => self.arm_setup(&r).map(|s| s.validate()),
+            }
+            .unwrap_or(Ok(()))?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_set_has_34_runs_with_distinct_streams() {
+        let set = TrainingSet::thesis_mass();
+        assert_eq!(set.runs(), 34);
+        assert_eq!(set.stiffness.last(), Some(&3210.0));
+        let r = set.run(5);
+        assert_eq!((r.stiffness_index, r.step_index, r.stiffness, r.step), (2, 1, 410.0, -0.5));
+        let s = set.mass_setup(&r).unwrap();
+        assert_eq!((s.sim.seed, s.sim.stream), (TrainingSet::NOISE_SEED, 5));
+        assert!(set.arm_setup(&r).is_none());
+        set.validate().unwrap();
+        assert_eq!(TrainingSet::thesis_arm().plant.parameter_count(), 31);
+    }
+}
