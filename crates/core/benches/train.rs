@@ -18,7 +18,9 @@ fn mass_generation(c: &mut Criterion) {
         .collect();
     let mut g = c.benchmark_group("train_mass");
     g.sample_size(10);
-    g.bench_function("generation_200x34", |b| b.iter(|| black_box(fit.fitness(black_box(&pop)))));
+    g.bench_function("generation_200x34", |b| {
+        b.iter(|| black_box(fit.fitness(black_box(&pop))))
+    });
     g.finish();
 }
 

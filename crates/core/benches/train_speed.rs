@@ -31,7 +31,11 @@ fn population(n: usize, dim: usize, seed: u64) -> Vec<Vec<f64>> {
         .map(|_| {
             (0..dim)
                 .map(|i| {
-                    let s = if i < 4 * inputs { scale[i % inputs] } else { 10.0 };
+                    let s = if i < 4 * inputs {
+                        scale[i % inputs]
+                    } else {
+                        10.0
+                    };
                     s * (2.0 * rng.random::<f64>() - 1.0)
                 })
                 .collect()
@@ -40,9 +44,12 @@ fn population(n: usize, dim: usize, seed: u64) -> Vec<Vec<f64>> {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     let plant = args.first().map_or("mass", String::as_str);
-    let gens: usize = args.get(1).and_then(|g| g.parse().ok()).unwrap_or(3);
+    let gens: usize = args.get(1).and_then(|g| g.parse().ok()).unwrap_or(5);
     let set = match plant {
         "arm" => TrainingSet::thesis_arm(),
         _ => TrainingSet::thesis_mass(),
@@ -50,34 +57,63 @@ fn main() {
     let steps = set.runs() as f64 * set.plant.sim().samples as f64;
     let t0 = Instant::now();
     let fit = BatchFitness::new(set).unwrap();
-    println!("{plant}: precomputation {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
+    println!(
+        "{plant}: precomputation {:.1} ms",
+        t0.elapsed().as_secs_f64() * 1e3
+    );
     let dim = fit.set().plant.parameter_count();
     let pop = population(200, dim, 1);
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average: {}", load.trim());
     // One thread: CPU time per generation.
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let (cpu, wall) = one.install(|| {
-        let (c0, w0) = (thread_cpu_ns(), Instant::now());
-        for _ in 0..gens {
-            std::hint::black_box(fit.fitness(&pop));
-        }
-        (thread_cpu_ns().zip(c0).map(|(a, b)| (a - b) as f64 * 1e-9), w0.elapsed().as_secs_f64())
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    // The minimum over the repetitions: interference from other processes only adds time.
+    let min_time = |f: &(dyn Fn() + Sync)| {
+        one.install(|| {
+            let mut best = (f64::INFINITY, f64::INFINITY);
+            for _ in 0..gens {
+                let (c0, w0) = (thread_cpu_ns(), Instant::now());
+                f();
+                let w = w0.elapsed().as_secs_f64();
+                let c = thread_cpu_ns()
+                    .zip(c0)
+                    .map_or(w, |(a, b)| (a - b) as f64 * 1e-9);
+                best = (best.0.min(c), best.1.min(w));
+            }
+            best
+        })
+    };
+    let (per_gen, wall) = min_time(&|| {
+        std::hint::black_box(fit.fitness(&pop));
     });
-    let per_gen = cpu.unwrap_or(wall) / gens as f64;
     println!(
         "1 thread: {:.1} ms CPU per generation of 200 ({:.1} ms wall), {:.2} ns per controller step, {:.0} evaluations/s per core",
         per_gen * 1e3,
-        wall / gens as f64 * 1e3,
+        wall * 1e3,
         per_gen * 1e9 / (200.0 * steps),
         200.0 / per_gen
     );
+    // Fixed duties (no network): the plant and controller alone.
+    let fixed: Vec<impadm::train::Candidate> = (0..200)
+        .map(|i| impadm::train::Candidate::Fixed(f64::from(i % 21) * 0.05))
+        .collect();
+    let (cpu, _) = min_time(&|| {
+        std::hint::black_box(fit.costs(&fixed));
+    });
+    println!(
+        "1 thread, fixed duties: {:.2} ns per controller step",
+        cpu * 1e9 / (200.0 * steps)
+    );
     // All threads: wall time.
-    let w0 = Instant::now();
+    let mut wall = f64::INFINITY;
     for _ in 0..gens {
+        let w0 = Instant::now();
         std::hint::black_box(fit.fitness(&pop));
+        wall = wall.min(w0.elapsed().as_secs_f64());
     }
-    let wall = w0.elapsed().as_secs_f64() / gens as f64;
     println!(
         "{} threads: {:.1} ms wall per generation of 200, {:.0} evaluations/s",
         rayon::current_num_threads(),

@@ -2,9 +2,14 @@
 //!
 //! Claim: for every candidate (networks that behave, networks that diverge, fixed duties, pure
 //! impedance and admittance, a map) and every training run, the batched 1-DOF kernel's cost and
-//! its state at every sample equal `impadm::sim::simulate`'s. The 1-DOF kernel performs the scalar
-//! code's floating-point operations in the same order, so the tolerance is zero: any difference
-//! means the kernel reads SPEC §1–5 differently from the simulator.
+//! its state at every sample equal `impadm::sim::simulate`'s, and a run that diverges does so at
+//! the same sample. The kernel evaluates the same RK4 stages with the acceleration's terms
+//! grouped per sample (and fused multiply-adds where the build targets FMA), so the two differ
+//! by rounding only. Tolerances: 1e-12 m and 1e-12 m/s on the state at every sample (the
+//! rounding of a 0.5 m position is 6e-17 m; 10 000 RK4 steps accumulate ~1e-14); 1e-11 relative
+//! on `J`, which sums squares of `x − x_r`, a difference ~1e-3 of `x`, so it carries the states'
+//! rounding magnified a thousandfold. Anything larger means the kernel reads SPEC §1–5
+//! differently from the simulator.
 #![allow(clippy::float_cmp)]
 
 use impadm::mass::MassPlant;
@@ -12,9 +17,9 @@ use impadm::policy::{DutyMap, NeuralPolicy};
 use impadm::sim::{FnObserver, Sample};
 use impadm::train::kernel::{LaneDuty, MASS_WIDTH, lane_duty};
 use impadm::train::{BatchFitness, Candidate, PlantTemplate, TrainingSet, evaluate_reference};
+use rand::RngExt;
 use rand::SeedableRng;
 use rand::rngs::ChaCha8Rng;
-use rand::RngExt;
 
 /// Thesis table 5.2, neuron by neuron.
 const THESIS_5_2: [f64; 19] = [
@@ -50,30 +55,47 @@ fn check_costs(set: TrainingSet, cands: &[Candidate]) -> usize {
     let fit = BatchFitness::new(set.clone()).unwrap();
     let batch = fit.costs(cands);
     let mut diverged = 0;
+    let mut worst = 0.0f64;
     for (ci, c) in cands.iter().enumerate() {
         let outcomes = impadm::train::simulate_set(&set, c).unwrap();
         for (r, o) in outcomes.iter().enumerate() {
-            assert_eq!(
-                batch[ci][r].map(f64::to_bits),
-                o.cost.map(f64::to_bits),
+            let same = match (batch[ci][r], o.cost) {
+                (Some(a), Some(b)) => close(a, b, 1e-11),
+                (None, None) => true,
+                _ => false,
+            };
+            assert!(
+                same,
                 "candidate {ci} ({c:?}), run {r}: kernel {:?} vs simulate {:?} ({:?})",
-                batch[ci][r],
-                o.cost,
-                o.fault
+                batch[ci][r], o.cost, o.fault
             );
+            if let (Some(a), Some(b)) = (batch[ci][r], o.cost) {
+                worst = worst.max(((a - b) / b).abs());
+            }
             diverged += usize::from(o.cost.is_none());
         }
         let want = evaluate_reference(&set, c).unwrap();
         let got = &fit.evaluate(std::slice::from_ref(c))[0];
-        assert_eq!(got, &want, "candidate {ci}");
+        assert_eq!(got.finished, want.finished, "candidate {ci}");
+        assert!(
+            close(got.fitness, want.fitness, 1e-11),
+            "candidate {ci}: F = {} vs {}",
+            got.fitness,
+            want.fitness
+        );
     }
+    println!("largest relative cost difference: {worst:.2e}");
     diverged
 }
 
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs())
+}
+
 #[test]
-fn mass_kernel_costs_equal_the_scalar_simulator_bit_for_bit() {
+fn mass_kernel_costs_equal_the_scalar_simulator() {
     let set = TrainingSet::thesis_mass();
-    let cands = candidates(2 * MASS_WIDTH + 3, 7);
+    let cands = candidates(13, 7);
     check_costs(set, &cands);
 }
 
@@ -86,7 +108,7 @@ fn mass_kernel_agrees_on_runs_that_diverge() {
         unreachable!()
     };
     m.sim.divergence_bound = 0.3;
-    let diverged = check_costs(set, &candidates(MASS_WIDTH, 11));
+    let diverged = check_costs(set, &candidates(8, 11));
     assert!(diverged > 20, "only {diverged} runs diverged");
 }
 
@@ -116,7 +138,10 @@ fn mass_kernel_states_equal_the_scalar_states_at_every_sample() {
     let period = set.plant.sim().timing.period_samples;
     for r in [0, 13, 33] {
         let spec = set.run(r);
-        let lanes: Vec<LaneDuty> = cands.iter().map(|c| lane_duty(c, spec.stiffness, period)).collect();
+        let lanes: Vec<LaneDuty> = cands
+            .iter()
+            .map(|c| lane_duty(c, spec.stiffness, period))
+            .collect();
         let mut states = vec![Vec::new(); lanes.len()];
         kernel.block(r, &lanes, |_, x, v, alive| {
             for (i, s) in states.iter_mut().enumerate() {
@@ -128,12 +153,17 @@ fn mass_kernel_states_equal_the_scalar_states_at_every_sample() {
         let setup = set.mass_setup(&spec).unwrap();
         for (i, c) in cands.iter().enumerate() {
             let mut want = Vec::new();
-            let mut obs = FnObserver(|s: &Sample<'_, MassPlant>| want.push((s.state[0], s.state[1])));
+            let mut obs =
+                FnObserver(|s: &Sample<'_, MassPlant>| want.push((s.state[0], s.state[1])));
             setup.run_spec(&c.spec(spec.stiffness), &mut obs).unwrap();
-            assert_eq!(states[i].len(), want.len(), "run {r}, candidate {i}: samples");
+            assert_eq!(
+                states[i].len(),
+                want.len(),
+                "run {r}, candidate {i}: samples"
+            );
             for (k, (a, b)) in states[i].iter().zip(&want).enumerate() {
                 assert!(
-                    a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits(),
+                    (a.0 - b.0).abs() <= 1e-12 && (a.1 - b.1).abs() <= 1e-12,
                     "run {r}, candidate {i}, sample {k}: kernel {a:?} vs simulate {b:?}"
                 );
             }
@@ -157,7 +187,10 @@ fn fitness_does_not_depend_on_lane_position_or_thread_count() {
     rev.reverse();
     let mut b = fit.fitness(&rev);
     b.reverse();
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let c = one.install(|| fit.fitness(&pop));
     assert_eq!(a, b);
     assert_eq!(a, c);

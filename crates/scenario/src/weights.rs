@@ -135,7 +135,8 @@ impl WeightsFile {
 
     /// Parses and checks a weights file for `plant`. Errors say precisely what does not match.
     pub fn parse(text: &str, plant: PlantKind) -> Result<(Self, NeuralPolicy), String> {
-        let file: WeightsFile = serde_json::from_str(text).map_err(|e| format!("not a weights file: {e}"))?;
+        let file: WeightsFile =
+            serde_json::from_str(text).map_err(|e| format!("not a weights file: {e}"))?;
         let net = file.check(plant)?;
         Ok((file, net))
     }
@@ -143,15 +144,25 @@ impl WeightsFile {
     /// Checks the file against `plant` and builds the network.
     pub fn check(&self, plant: PlantKind) -> Result<NeuralPolicy, String> {
         if self.format != FORMAT {
-            return Err(format!("format = \"{}\", expected \"{FORMAT}\"", self.format));
+            return Err(format!(
+                "format = \"{}\", expected \"{FORMAT}\"",
+                self.format
+            ));
         }
         if self.version != VERSION {
-            return Err(format!("version = {}, this impadm reads version {VERSION}", self.version));
+            return Err(format!(
+                "version = {}, this impadm reads version {VERSION}",
+                self.version
+            ));
         }
         let names = input_names(plant);
         let plant_name = |p: PlantKind| if p == PlantKind::Mass { "mass" } else { "arm" };
         if self.plant != plant {
-            return Err(format!("plant = \"{}\", but the scenario's plant is \"{}\"", plant_name(self.plant), plant_name(plant)));
+            return Err(format!(
+                "plant = \"{}\", but the scenario's plant is \"{}\"",
+                plant_name(self.plant),
+                plant_name(plant)
+            ));
         }
         let s = &self.structure;
         if s.inputs != names.len() {
@@ -164,7 +175,10 @@ impl WeightsFile {
             ));
         }
         if s.hidden != HIDDEN {
-            return Err(format!("structure.hidden = {}, impadm's network has {HIDDEN} hidden units", s.hidden));
+            return Err(format!(
+                "structure.hidden = {}, impadm's network has {HIDDEN} hidden units",
+                s.hidden
+            ));
         }
         for (key, got, want) in [
             ("activation", &s.activation, "sigmoid"),
@@ -175,16 +189,30 @@ impl WeightsFile {
                 return Err(format!("structure.{key} = \"{got}\", expected \"{want}\""));
             }
         }
-        if s.input_names.iter().map(String::as_str).ne(names.iter().copied()) {
-            return Err(format!("structure.input_names = {:?}, expected {names:?}", s.input_names));
+        if s.input_names
+            .iter()
+            .map(String::as_str)
+            .ne(names.iter().copied())
+        {
+            return Err(format!(
+                "structure.input_names = {:?}, expected {names:?}",
+                s.input_names
+            ));
         }
         let want = NeuralPolicy::parameter_count(names.len());
         if self.parameters.len() != want {
-            return Err(format!("parameters has {} values, the network needs {want}", self.parameters.len()));
+            return Err(format!(
+                "parameters has {} values, the network needs {want}",
+                self.parameters.len()
+            ));
         }
         if let Some(b) = &self.bounds {
             if b.lower.len() != want || b.upper.len() != want {
-                return Err(format!("bounds.lower/upper have {}/{} values, expected {want}", b.lower.len(), b.upper.len()));
+                return Err(format!(
+                    "bounds.lower/upper have {}/{} values, expected {want}",
+                    b.lower.len(),
+                    b.upper.len()
+                ));
             }
         }
         NeuralPolicy::from_params(names.len(), &self.parameters).map_err(|e| e.to_string())
@@ -199,10 +227,17 @@ impl WeightsFile {
 /// Parses a duty map file: CSV with a header holding `stiffness` and `duty` columns (the
 /// `optimal.csv` that `impadm sweep` writes; other columns are ignored).
 pub fn parse_map_csv(text: &str) -> Result<impadm::policy::DutyMap, String> {
-    let mut r = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+    let mut r = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
     let header = r.headers().map_err(|e| e.to_string())?.clone();
     let col = |name: &str| {
-        header.iter().position(|h| h == name).ok_or_else(|| format!("no `{name}` column (header: {})", header.iter().collect::<Vec<_>>().join(",")))
+        header.iter().position(|h| h == name).ok_or_else(|| {
+            format!(
+                "no `{name}` column (header: {})",
+                header.iter().collect::<Vec<_>>().join(",")
+            )
+        })
     };
     let (ks, ns) = (col("stiffness")?, col("duty")?);
     let (mut stiffness, mut duty) = (Vec::new(), Vec::new());
@@ -210,7 +245,8 @@ pub fn parse_map_csv(text: &str) -> Result<impadm::policy::DutyMap, String> {
         let rec = rec.map_err(|e| e.to_string())?;
         let num = |i: usize, name: &str| -> Result<f64, String> {
             let raw = rec.get(i).unwrap_or("");
-            raw.parse::<f64>().map_err(|_| format!("row {}: {name} = \"{raw}\" is not a number", line + 2))
+            raw.parse::<f64>()
+                .map_err(|_| format!("row {}: {name} = \"{raw}\" is not a number", line + 2))
         };
         stiffness.push(num(ks, "stiffness")?);
         duty.push(num(ns, "duty")?);
@@ -223,7 +259,14 @@ mod tests {
     use super::*;
 
     fn file() -> WeightsFile {
-        WeightsFile::new(PlantKind::Mass, (0..19).map(f64::from).collect(), Provenance { source: "test".into(), ..Default::default() })
+        WeightsFile::new(
+            PlantKind::Mass,
+            (0..19).map(f64::from).collect(),
+            Provenance {
+                source: "test".into(),
+                ..Default::default()
+            },
+        )
     }
 
     #[test]
@@ -233,31 +276,58 @@ mod tests {
         assert_eq!(back, f);
         assert_eq!(net.params(), f.parameters);
         let e = WeightsFile::parse(&f.to_json(), PlantKind::Arm).unwrap_err();
-        assert!(e.contains("plant = \"mass\"") && e.contains("\"arm\""), "{e}");
+        assert!(
+            e.contains("plant = \"mass\"") && e.contains("\"arm\""),
+            "{e}"
+        );
     }
 
     #[test]
     fn mismatches_are_named() {
         let mut f = file();
         f.structure.inputs = 6;
-        assert!(f.check(PlantKind::Mass).unwrap_err().contains("structure.inputs = 6"));
+        assert!(
+            f.check(PlantKind::Mass)
+                .unwrap_err()
+                .contains("structure.inputs = 6")
+        );
         let mut f = file();
         f.parameters.pop();
         assert!(f.check(PlantKind::Mass).unwrap_err().contains("18 values"));
         let mut f = file();
         f.version = 9;
-        assert!(f.check(PlantKind::Mass).unwrap_err().contains("version = 9"));
+        assert!(
+            f.check(PlantKind::Mass)
+                .unwrap_err()
+                .contains("version = 9")
+        );
         let mut f = file();
         f.structure.output = "tanh".into();
-        assert!(f.check(PlantKind::Mass).unwrap_err().contains("structure.output"));
-        assert!(WeightsFile::parse("{\"format\": 1}", PlantKind::Mass).unwrap_err().contains("not a weights file"));
+        assert!(
+            f.check(PlantKind::Mass)
+                .unwrap_err()
+                .contains("structure.output")
+        );
+        assert!(
+            WeightsFile::parse("{\"format\": 1}", PlantKind::Mass)
+                .unwrap_err()
+                .contains("not a weights file")
+        );
     }
 
     #[test]
     fn map_csv_is_read_by_column_name() {
         let m = parse_map_csv("stiffness,duty,cost\n10,0.95,1e-6\n210,0.9,2e-6\n").unwrap();
         assert!((m.at(110.0) - 0.925).abs() < 1e-12);
-        assert!(parse_map_csv("k,duty\n1,1\n").unwrap_err().contains("stiffness"));
-        assert!(parse_map_csv("stiffness,duty\n1,x\n").unwrap_err().contains("row 2"));
+        assert!(
+            parse_map_csv("k,duty\n1,1\n")
+                .unwrap_err()
+                .contains("stiffness")
+        );
+        assert!(
+            parse_map_csv("stiffness,duty\n1,x\n")
+                .unwrap_err()
+                .contains("row 2")
+        );
     }
 }

@@ -13,6 +13,7 @@ use crate::sim::Outcome;
 
 /// A controller to evaluate on a training set.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // the network's weights inline, as `Policy` keeps them
 pub enum Candidate {
     /// Pure impedance control (the hybrid with `n = 0`, bit for bit).
     Impedance,
@@ -137,7 +138,10 @@ pub fn simulate_set(set: &TrainingSet, candidate: &Candidate) -> Result<Vec<Outc
 }
 
 /// The fitness of `candidate` on `set` with the scalar simulator (the reference).
-pub fn evaluate_reference(set: &TrainingSet, candidate: &Candidate) -> Result<Evaluation, ParamError> {
+pub fn evaluate_reference(
+    set: &TrainingSet,
+    candidate: &Candidate,
+) -> Result<Evaluation, ParamError> {
     let outcomes = simulate_set(set, candidate)?;
     let costs: Vec<Option<f64>> = outcomes.iter().map(|o| o.cost).collect();
     Ok(Evaluation::from_costs(set, &costs))

@@ -6,6 +6,9 @@
 //! arithmetic in each lane is the scalar arithmetic, operation for operation (no fused
 //! multiply-add, no reassociation), so a lane computes what the scalar code computes.
 
+// Lane loops index several arrays in step: the index form is what vectorises, and reads best.
+#![allow(clippy::needless_range_loop)]
+
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// `W` values, one per lane.
@@ -43,6 +46,24 @@ impl<const W: usize> Lanes<W> {
         Self(o)
     }
 
+    /// `self · b + c` per lane: one fused multiply-add where the target has FMA, else a multiply
+    /// and an add.
+    #[inline(always)]
+    pub fn mul_add(self, b: Self, c: Self) -> Self {
+        let mut o = [0.0; W];
+        for i in 0..W {
+            #[cfg(target_feature = "fma")]
+            {
+                o[i] = self.0[i].mul_add(b.0[i], c.0[i]);
+            }
+            #[cfg(not(target_feature = "fma"))]
+            {
+                o[i] = self.0[i] * b.0[i] + c.0[i];
+            }
+        }
+        Self(o)
+    }
+
     /// `|v|` per lane.
     #[inline(always)]
     pub fn abs(self) -> Self {
@@ -59,6 +80,21 @@ impl<const W: usize> Lanes<W> {
             let p = if v > 0.0 { c } else { 0.0 };
             let n = if v < 0.0 { c } else { 0.0 };
             o[i] = p - n;
+        }
+        Self(o)
+    }
+
+    /// `self − c·sign(v)` per lane with `sign(0) = 0`, as selects: bitwise the scalar
+    /// `a − c * sign0(v)`.
+    #[inline(always)]
+    pub fn minus_sign_times(self, v: Self, c: f64) -> Self {
+        let mut o = [0.0; W];
+        for i in 0..W {
+            let a = self.0[i];
+            let vi = v.0[i];
+            let (up, down) = (a - c, a + c);
+            let m = if vi > 0.0 { up } else { a };
+            o[i] = if vi < 0.0 { down } else { m };
         }
         Self(o)
     }

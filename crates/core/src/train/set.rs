@@ -182,7 +182,11 @@ impl TrainingSet {
     /// penalty `> 0`, and every run's setup valid.
     pub fn validate(&self) -> Result<(), ParamError> {
         if self.stiffness.is_empty() {
-            return Err(ParamError::new("stiffness", 0.0, "needs at least one value"));
+            return Err(ParamError::new(
+                "stiffness",
+                0.0,
+                "needs at least one value",
+            ));
         }
         if self.steps.is_empty() {
             return Err(ParamError::new("steps", 0.0, "needs at least one value"));
@@ -215,7 +219,10 @@ mod tests {
         assert_eq!(set.runs(), 34);
         assert_eq!(set.stiffness.last(), Some(&3210.0));
         let r = set.run(5);
-        assert_eq!((r.stiffness_index, r.step_index, r.stiffness, r.step), (2, 1, 410.0, -0.5));
+        assert_eq!(
+            (r.stiffness_index, r.step_index, r.stiffness, r.step),
+            (2, 1, 410.0, -0.5)
+        );
         let s = set.mass_setup(&r).unwrap();
         assert_eq!((s.sim.seed, s.sim.stream), (TrainingSet::NOISE_SEED, 5));
         assert!(set.arm_setup(&r).is_none());

@@ -1,19 +1,26 @@
 //! The batched 1-DOF kernel: `W` runs of one training run's environment, each with its own duty
 //! policy, stepped together in structure-of-arrays lanes.
 //!
-//! It computes, lane by lane and operation by operation, what [`crate::sim::simulate`] computes
-//! for [`crate::control::Hybrid`] on [`crate::mass::MassPlant`] (SPEC §1–5): the same RK4 stages,
-//! the same delay line, the same noise draws, the same transfer and the same cost sum, so its
-//! costs equal the scalar simulator's bit for bit (the tests check it). What makes it fast:
+//! It computes, lane by lane, what [`crate::sim::simulate`] computes for
+//! [`crate::control::Hybrid`] on [`crate::mass::MassPlant`] (SPEC §1–5): the same RK4 stages with
+//! the friction sign of each stage, the same delay line, the same noise draws, the same transfer
+//! and the same cost sum. Only the grouping of the acceleration's terms differs (they are
+//! collected per sample into `ẍ = c(τ) + c_x x + c_v v − φ sign(v)`, with fused multiply-adds
+//! where the build targets FMA), so the results agree with the scalar simulator to rounding
+//! (tests: 1e-12 m on the states, ~1e-12 relative on the costs). What makes it fast:
 //!
 //! * what does not depend on the policy is computed once per training run: the reference
 //!   trajectory `x_r(t_k)`, the command `x_0(t_k)` and the noise `σ z_k`;
 //! * the lanes of a block share the run, so the stiffness, the reference, the command, the noise
 //!   and the switching slot are scalars broadcast to every lane; only the state, the phase and
 //!   the policy differ;
-//! * the phase and the friction sign are branch-free selects, so one instruction stream serves
-//!   impedance and admittance lanes;
+//! * the phase is folded into the per-sample coefficients of `ẍ`, and the friction sign is a
+//!   branch-free select, so one instruction stream serves impedance and admittance lanes with
+//!   about 60 operations per RK4 step instead of the scalar code's 100;
 //! * the policy (the only transcendental work) is evaluated once per switching period.
+
+// Lane loops index several arrays in step: the index form is what vectorises, and reads best.
+#![allow(clippy::needless_range_loop)]
 
 use super::{LaneDuty, LaneResult};
 use crate::integrate::Zoh2;
@@ -21,13 +28,18 @@ use crate::mass::MassSetup;
 use crate::policy::quantize;
 use crate::profile::Ref1;
 use crate::reference::Reference;
-use crate::train::lanes::{Lanes, Mask, any, and, not};
+use crate::train::lanes::{Lanes, Mask, and, any, not};
 use rand::RngExt;
 use rand::SeedableRng;
 use rand::rngs::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-/// Lanes per block.
+/// Lanes per block: four AVX-512 registers per value where the build targets AVX-512, so the
+/// out-of-order core has independent chains to overlap (measured best in BENCHMARKS.md).
+#[cfg(target_feature = "avx512f")]
+pub const WIDTH: usize = 32;
+/// Lanes per block (eight SSE2 registers per value on a portable build).
+#[cfg(not(target_feature = "avx512f"))]
 pub const WIDTH: usize = 16;
 
 type L = Lanes<WIDTH>;
@@ -47,7 +59,7 @@ struct Consts {
     kv: f64,
     inv_m: f64,
     neg_cv: f64,
-    fc: f64,
+    phi: f64,
     model_mass: f64,
     ratio: f64,
     ratio_m1: f64,
@@ -115,7 +127,7 @@ impl MassKernel {
             kv: first.servo.kv,
             inv_m: 1.0 / first.plant.mass,
             neg_cv: -first.plant.viscous,
-            fc: first.plant.coulomb,
+            phi: first.plant.coulomb / first.plant.mass,
             model_mass: first.model_mass,
             ratio,
             ratio_m1: ratio - 1.0,
@@ -133,15 +145,13 @@ impl MassKernel {
         let runs = setups
             .iter()
             .map(|s| {
+                let mut shared = s.clone();
+                shared.stiffness = first.stiffness.clone();
+                shared.command = first.command.clone();
+                shared.sim.seed = sim.seed;
+                shared.sim.stream = sim.stream;
                 assert!(
-                    s.plant == first.plant
-                        && s.model_mass == first.model_mass
-                        && s.target == first.target
-                        && s.servo == first.servo
-                        && s.sim.timing == sim.timing
-                        && s.sim.samples == sim.samples
-                        && s.sim.sensor == sim.sensor
-                        && s.sim.divergence_bound == sim.divergence_bound,
+                    &shared == first,
                     "the runs of a batch share all but stiffness, command and noise stream"
                 );
                 Run::new(s)
@@ -195,21 +205,28 @@ impl MassKernel {
             }
         };
         let mut slot = 0u32;
+        let (cx_imp, cx_adm) = (nk * c.inv_m, (nk - c.kp) * c.inv_m);
+        let (cv_imp, cv_adm) = (c.neg_cv * c.inv_m, (c.neg_cv - c.kv) * c.inv_m);
         for k in 0..=n {
             // Divergence: a lane that leaves the bound or turns non-finite stops counting.
+            let mut bad: M = [false; WIDTH];
             for i in 0..WIDTH {
-                if alive[i]
-                    && (!x.0[i].is_finite() || !v.0[i].is_finite() || x.0[i].abs() > c.bound)
-                {
-                    alive[i] = false;
-                    x.0[i] = 0.0;
-                    v.0[i] = 0.0;
-                    ae.0[i] = 0.0;
-                    aed.0[i] = 0.0;
-                    last_effort.0[i] = 0.0;
-                } else if alive[i] {
-                    samples[i] += 1;
+                bad[i] = !(x.0[i].abs() <= c.bound && v.0[i].is_finite());
+            }
+            if any(&bad) {
+                for i in 0..WIDTH {
+                    if bad[i] && alive[i] {
+                        alive[i] = false;
+                        x.0[i] = 0.0;
+                        v.0[i] = 0.0;
+                        ae.0[i] = 0.0;
+                        aed.0[i] = 0.0;
+                        last_effort.0[i] = 0.0;
+                    }
                 }
+            }
+            for i in 0..WIDTH {
+                samples[i] += usize::from(alive[i]);
             }
             if !any(&alive) {
                 break;
@@ -240,14 +257,14 @@ impl MassKernel {
             let cmd = r.cmd[k];
             // The duty is chosen at the period's first sample and held (eq 2.9).
             if slot == 0 {
-                for i in 0..WIDTH {
+                for (i, st) in start.iter_mut().enumerate() {
                     let na = match lane(i) {
                         LaneDuty::Fixed(na) => *na,
                         LaneDuty::Neural(net) => {
                             quantize(net.eval(&[x.0[i], v.0[i], meas.0[i]]), p)
                         }
                     };
-                    start[i] = p - na;
+                    *st = p - na;
                 }
             }
             let mut adm: M = [false; WIDTH];
@@ -288,17 +305,17 @@ impl MassKernel {
             last_adm = adm;
             last_imp = not(&adm);
             // Plant: substeps RK4 steps with the command held, the force recorded after each.
-            let held = Held {
-                adm: &adm,
-                spx,
-                spv,
-                f,
+            let aff = Affine {
+                c0: L::select(&adm, (c.kp * spx) * c.inv_m, f * c.inv_m),
+                c1: L::select(&adm, (c.kp * spv) * c.inv_m, L::splat(0.0)),
+                cx: L::select(&adm, L::splat(cx_adm), L::splat(cx_imp)),
+                cv: L::select(&adm, L::splat(cv_adm), L::splat(cv_imp)),
             };
             let t = k as f64 * c.dt;
             for s in 0..c.substeps {
                 let ts = t + f64::from(s) * c.h;
                 let tau = [ts - t, (ts + c.half) - t, (ts + c.h) - t];
-                (x, v) = rk4(c, nk, &held, x, v, tau);
+                (x, v) = rk4(c, &aff, x, v, tau);
                 head += 1;
                 if head == len {
                     head = 0;
@@ -375,38 +392,41 @@ impl Run {
     }
 }
 
-/// The drive's command held over one sample, in every lane.
+/// The acceleration `ẍ = c(τ) + c_x x + c_v v − φ sign(v)` over one sample in every lane, its
+/// coefficients fixed by the lane's phase: impedance `c(τ) = F/m`, `c_x = −k_e/m`,
+/// `c_v = −c_v/m`; admittance `c(τ) = k_p (x_d + ẋ_d τ)/m`, `c_x = −(k_p + k_e)/m`,
+/// `c_v = −(k_v + c_v)/m` (eq 2.17 with eq 2.6); `φ = F_c/m`.
 #[derive(Clone, Copy)]
-struct Held<'a> {
-    adm: &'a M,
-    spx: L,
-    spv: L,
-    f: L,
+struct Affine {
+    c0: L,
+    c1: L,
+    cx: L,
+    cv: L,
 }
 
-/// `ẍ` of the plant (eq 2.17) at stage time offset `tau` from the sample: `m ẍ = F + F_ext + F_f`
-/// with the drive's force `F` the held impedance command or the servo (eq 2.6) on the
-/// first-order-hold set-point.
+/// `ẍ` at a stage, with `ct = c(τ)` of the stage's time.
 #[inline(always)]
-fn acc(c: &Consts, nk: f64, u: &Held<'_>, tau: f64, x: L, v: L) -> L {
-    let servo = c.kp * ((u.spx + u.spv * tau) - x) - c.kv * v;
-    let drive = L::select(u.adm, servo, u.f);
-    let fric = c.neg_cv * v - v.sign_times(c.fc);
-    ((drive + nk * x) + fric) * c.inv_m
+fn acc(c: &Consts, a: &Affine, ct: L, x: L, v: L) -> L {
+    a.cv.mul_add(v, a.cx.mul_add(x, ct)) - v.sign_times(c.phi)
 }
 
 /// One classic RK4 step of the plant in every lane (as [`crate::integrate::rk4`]).
 #[inline(always)]
-fn rk4(c: &Consts, nk: f64, u: &Held<'_>, x: L, v: L, tau: [f64; 3]) -> (L, L) {
-    let k1 = acc(c, nk, u, tau[0], x, v);
-    let (x2, v2) = (x + v * c.half, v + k1 * c.half);
-    let k2 = acc(c, nk, u, tau[1], x2, v2);
-    let (x3, v3) = (x + v2 * c.half, v + k2 * c.half);
-    let k3 = acc(c, nk, u, tau[1], x3, v3);
-    let (x4, v4) = (x + v3 * c.h, v + k3 * c.h);
-    let k4 = acc(c, nk, u, tau[2], x4, v4);
+fn rk4(c: &Consts, a: &Affine, x: L, v: L, tau: [f64; 3]) -> (L, L) {
+    let (half, h, h6) = (L::splat(c.half), L::splat(c.h), L::splat(c.h6));
+    let ct0 = a.c1.mul_add(L::splat(tau[0]), a.c0);
+    let ct1 = a.c1.mul_add(L::splat(tau[1]), a.c0);
+    let ct2 = a.c1.mul_add(L::splat(tau[2]), a.c0);
+    let k1 = acc(c, a, ct0, x, v);
+    let (x2, v2) = (v.mul_add(half, x), k1.mul_add(half, v));
+    let k2 = acc(c, a, ct1, x2, v2);
+    let (x3, v3) = (v2.mul_add(half, x), k2.mul_add(half, v));
+    let k3 = acc(c, a, ct1, x3, v3);
+    let (x4, v4) = (v3.mul_add(h, x), k3.mul_add(h, v));
+    let k4 = acc(c, a, ct2, x4, v4);
+    let two = L::splat(2.0);
     (
-        x + ((v + (v2 + v3) * 2.0) + v4) * c.h6,
-        v + ((k1 + (k2 + k3) * 2.0) + k4) * c.h6,
+        ((v2 + v3).mul_add(two, v) + v4).mul_add(h6, x),
+        ((k2 + k3).mul_add(two, k1) + k4).mul_add(h6, v),
     )
 }

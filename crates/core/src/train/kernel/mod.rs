@@ -2,7 +2,7 @@
 //! spread over the cores with rayon.
 //!
 //! A block is one training run with up to `WIDTH` candidates in its lanes. Blocks are
-//! independent and each lane computes exactly what the scalar simulator computes, so the result
+//! independent and each lane performs the same operations whatever its neighbours, so the result
 //! does not depend on the thread count, the block size or which lane a candidate lands in.
 
 mod mass;
@@ -17,6 +17,7 @@ use rayon::prelude::*;
 
 /// How a lane chooses its duty: a network, or a fixed number of admittance samples per period.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(clippy::large_enum_variant)] // inline weights: no indirection once per period per lane
 pub enum LaneDuty {
     /// The neural policy, evaluated at each period's first sample.
     Neural(NeuralPolicy),
@@ -35,6 +36,7 @@ pub struct LaneResult {
 
 /// The plant-specific kernel.
 #[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // one per training
 enum Kernel {
     Mass(MassKernel),
     /// The arm: the scalar simulator, one run per task.
@@ -92,7 +94,8 @@ impl BatchFitness {
                     .map(|b| {
                         let (g, r) = (b / runs, b % runs);
                         let ke = self.set.run(r).stiffness;
-                        let lanes: Vec<LaneDuty> = candidates[g * w..((g + 1) * w).min(candidates.len())]
+                        let lanes: Vec<LaneDuty> = candidates
+                            [g * w..((g + 1) * w).min(candidates.len())]
                             .iter()
                             .map(|c| lane_duty(c, ke, period))
                             .collect();
