@@ -5,12 +5,14 @@
 //! * [`kernel`] — the same fitness for many candidates at once, in structure-of-arrays lanes
 //!   spread over the cores.
 //! * [`lanes`] — the lane type the kernels are written in.
+//! * [`optim`] — the GA (MATLAB `ga` semantics), CMA-ES, and the two-stage schedule.
 //!
 //! Everything here is pure: no files, no printing; optimisers report through observers.
 
 pub mod fitness;
 pub mod kernel;
 pub mod lanes;
+pub mod optim;
 pub mod set;
 
 pub use fitness::{Candidate, Evaluation, evaluate_reference, simulate_set};
