@@ -1,9 +1,11 @@
 //! `impadm` — simulate, sweep, train and analyse the adaptive hybrid impedance/admittance
 //! controller. See `impadm --help`.
 
+mod evaluate;
 mod output;
 mod simulate;
 mod trace;
+mod train;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -31,12 +33,29 @@ enum Command {
     /// `error.svg` (the deviation from the ideal trajectory, all runs overlaid). Output is staged
     /// and moved into DIR only when complete.
     Simulate(simulate::Args),
+    /// Train the neural duty-cycle policy (GA with MATLAB `ga` semantics, or CMA-ES).
+    ///
+    /// Writes into DIR (default `results/train/<config stem>`): `config.resolved.toml`, `log.csv`
+    /// (one row per generation: best, mean and median F, evaluations, step, elapsed time),
+    /// `checkpoint.json` (replaced atomically every generation), and at the end `weights.json`
+    /// (with provenance), `evaluation.json` and `convergence.png`/`.svg`. Ctrl-C or a kill
+    /// loses at most the generation in progress: `--resume DIR` continues to the result an
+    /// uninterrupted run gives. See docs/TRAINING.md and the presets in configs/.
+    Train(train::Args),
+    /// Evaluate a policy on a training set: F = max(R_fwd, R_bwd) and every run's cost.
+    ///
+    /// POLICY is a weights file, a duty map CSV (`stiffness,duty`), `impedance` or
+    /// `admittance`; or use `--duty N`, or `--sweep` for every fixed n on the 0.05 grid with the
+    /// per-stiffness optimum. Prints a table and writes a JSON report.
+    Evaluate(evaluate::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Train(args) => train::run_train(&args),
+        Command::Evaluate(args) => evaluate::run_evaluate(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -23,6 +23,7 @@ mod doc;
 mod error;
 mod load;
 mod overrides;
+pub mod train;
 pub mod weights;
 
 pub use doc::{

@@ -1,0 +1,318 @@
+//! `impadm evaluate`: the fitness `F = max(R_fwd, R_bwd)` and every run's cost of a policy on a
+//! training set, with the scalar simulator (the reference implementation).
+
+use anyhow::{Context, Result, anyhow, bail};
+use impadm::train::{Candidate, Evaluation, TrainingSet, evaluate_reference};
+use impadm_scenario::PlantKind;
+use impadm_scenario::train::load_train_str;
+use impadm_scenario::weights::{WeightsFile, parse_map_csv};
+use rayon::prelude::*;
+use serde_json::{Value, json};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `impadm evaluate`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The policy: a weights file (`.json`), a duty map (`.csv` with `stiffness` and `duty`
+    /// columns, read at each run's stiffness), `impedance` or `admittance`. Omit it with
+    /// `--duty` or `--sweep`.
+    #[arg(value_name = "POLICY")]
+    pub policy: Option<String>,
+    /// A training configuration whose training set to use [default: the thesis's set for the
+    /// policy's plant: 17 stiffnesses 10…3210 N/m, steps ±0.5 m, 1 s, noise seed 1].
+    #[arg(long, value_name = "CONFIG")]
+    pub config: Option<PathBuf>,
+    /// Evaluate the hybrid with this fixed duty cycle n ∈ [0, 1].
+    #[arg(long, value_name = "N", conflicts_with_all = ["policy", "sweep"])]
+    pub duty: Option<f64>,
+    /// Evaluate every fixed n = 0, 0.05, …, 1: the best single n, and the per-stiffness optimal
+    /// n (which knows k_e), written as `optimal.csv` beside the JSON.
+    #[arg(long, conflicts_with = "policy")]
+    pub sweep: bool,
+    /// Replace the set's stiffnesses (N/m), e.g. `--stiffness 700,1500,2100,5000`.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub stiffness: Option<Vec<f64>>,
+    /// The plant when neither the policy nor the configuration names one [default: mass].
+    #[arg(long, value_enum)]
+    pub plant: Option<PlantArg>,
+    /// The JSON report [default: results/evaluate/<policy>.json].
+    #[arg(long, short, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// `--plant`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlantArg {
+    /// The 1-DOF mass.
+    Mass,
+    /// The 2-link arm.
+    Arm,
+}
+
+impl From<PlantArg> for PlantKind {
+    fn from(p: PlantArg) -> Self {
+        match p {
+            PlantArg::Mass => PlantKind::Mass,
+            PlantArg::Arm => PlantKind::Arm,
+        }
+    }
+}
+
+/// The policy as named on the command line.
+enum Named {
+    Weights(PathBuf),
+    Map(PathBuf),
+    Impedance,
+    Admittance,
+    Duty(f64),
+    Sweep,
+}
+
+pub fn run_evaluate(args: &Args) -> Result<()> {
+    let named = match (&args.policy, args.duty, args.sweep) {
+        (_, Some(n), _) => {
+            if !(0.0..=1.0).contains(&n) {
+                bail!("--duty {n}: must lie in [0, 1]");
+            }
+            Named::Duty(n)
+        }
+        (_, None, true) => Named::Sweep,
+        (Some(p), None, false) => match p.as_str() {
+            "impedance" => Named::Impedance,
+            "admittance" => Named::Admittance,
+            _ if p.ends_with(".csv") => Named::Map(p.into()),
+            _ => Named::Weights(p.into()),
+        },
+        (None, None, false) => bail!(
+            "name a policy: a weights file, a map CSV, impedance, admittance, --duty N or --sweep"
+        ),
+    };
+    // The plant: the weights file's, else the configuration's, else --plant, else the mass.
+    let weights = match &named {
+        Named::Weights(p) => Some(read_weights(p)?),
+        _ => None,
+    };
+    let config = match &args.config {
+        Some(p) => {
+            let text = fs::read_to_string(p)
+                .with_context(|| format!("cannot read training configuration {}", p.display()))?;
+            Some(load_train_str(&text).with_context(|| format!("in {}", p.display()))?)
+        }
+        None => None,
+    };
+    let plant = weights
+        .as_ref()
+        .map(|w| w.plant)
+        .or(config.as_ref().map(|c| c.resolved.plant))
+        .or(args.plant.map(PlantKind::from))
+        .unwrap_or(PlantKind::Mass);
+    let mut set = match config {
+        Some(c) => {
+            if c.resolved.plant != plant {
+                bail!(
+                    "the policy is for the {} but the configuration's plant is the {}",
+                    plant_name(plant),
+                    plant_name(c.resolved.plant)
+                );
+            }
+            c.set
+        }
+        None => match plant {
+            PlantKind::Mass => TrainingSet::thesis_mass(),
+            PlantKind::Arm => TrainingSet::thesis_arm(),
+        },
+    };
+    if let Some(k) = &args.stiffness {
+        set.stiffness = k.clone();
+    }
+    set.validate().map_err(|e| anyhow!("training set: {e}"))?;
+    let (name, candidate) = match named {
+        Named::Weights(p) => {
+            let w = weights.expect("read above");
+            let net = w
+                .check(plant)
+                .map_err(|e| anyhow!("{}: {e}", p.display()))?;
+            (stem(&p), Candidate::Neural(net))
+        }
+        Named::Map(p) => {
+            let text =
+                fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+            let map = parse_map_csv(&text).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+            (stem(&p), Candidate::Map(map))
+        }
+        Named::Impedance => ("impedance".into(), Candidate::Impedance),
+        Named::Admittance => ("admittance".into(), Candidate::Admittance),
+        Named::Duty(n) => (format!("duty_{n}"), Candidate::Fixed(n)),
+        Named::Sweep => return sweep(args, &set),
+    };
+    let eval = evaluate_reference(&set, &candidate).map_err(|e| anyhow!("{e}"))?;
+    let report = report_json(&name, &set, &eval);
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results/evaluate").join(format!("{name}.json")));
+    write(&out, &(serde_json::to_string_pretty(&report)? + "\n"))?;
+    if !args.quiet {
+        print_evaluation(&name, &set, &eval);
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+fn plant_name(p: PlantKind) -> &'static str {
+    match p {
+        PlantKind::Mass => "mass",
+        PlantKind::Arm => "arm",
+    }
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .map_or_else(|| "policy".into(), |s| s.to_string_lossy().into_owned())
+}
+
+fn read_weights(p: &Path) -> Result<WeightsFile> {
+    let text = fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+    serde_json::from_str(&text).map_err(|e| anyhow!("{}: not a weights file: {e}", p.display()))
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The JSON report of one evaluation: `F`, `R` per step (`R_fwd`/`R_bwd` for ±steps), runs.
+pub fn report_json(name: &str, set: &TrainingSet, e: &Evaluation) -> Value {
+    let runs: Vec<Value> = set
+        .run_specs()
+        .map(|r| {
+            json!({
+                "stiffness": r.stiffness,
+                "step": r.step,
+                "cost": e.finished[r.index].then_some(e.costs[r.index]),
+                "finished": e.finished[r.index],
+            })
+        })
+        .collect();
+    let mut v = json!({
+        "impadm_version": env!("CARGO_PKG_VERSION"),
+        "policy": name,
+        "training_set": crate::train::training_set_json(set),
+        "F": e.fitness,
+        "R": e.rewards,
+        "failed_runs": e.failures(),
+        "runs": runs,
+    });
+    for (i, s) in set.steps.iter().enumerate() {
+        let key = if *s > 0.0 { "R_fwd" } else { "R_bwd" };
+        if v.get(key).is_none() {
+            v[key] = json!(e.rewards[i]);
+        }
+    }
+    v
+}
+
+fn print_evaluation(name: &str, set: &TrainingSet, e: &Evaluation) {
+    println!(
+        "{name} on the {} training set ({} runs)",
+        set.plant.name(),
+        set.runs()
+    );
+    println!("  {:>10} {:>8} {:>14}", "k_e (N/m)", "step (m)", "J (m² s)");
+    for r in set.run_specs() {
+        let j = if e.finished[r.index] {
+            format!("{:.4e}", e.costs[r.index])
+        } else {
+            format!("diverged ({:.0e})", e.costs[r.index])
+        };
+        println!("  {:>10} {:>8} {:>14}", r.stiffness, r.step, j);
+    }
+    let rs: Vec<String> = set
+        .steps
+        .iter()
+        .zip(&e.rewards)
+        .map(|(s, r)| format!("R({s:+}) = {r:.4e}"))
+        .collect();
+    println!("  {}   F = {:.6e} m² s", rs.join("  "), e.fitness);
+}
+
+/// Every fixed duty on the 0.05 grid, the best single one, and the per-stiffness optimum (the
+/// duty minimising the stiffness's summed cost over its steps).
+fn sweep(args: &Args, set: &TrainingSet) -> Result<()> {
+    let duties: Vec<f64> = (0..=20).map(|i| f64::from(i) * 0.05).collect();
+    let evals: Vec<Evaluation> = duties
+        .par_iter()
+        .map(|&n| evaluate_reference(set, &Candidate::Fixed(n)))
+        .collect::<Result<_, _>>()
+        .map_err(|e| anyhow!("{e}"))?;
+    let (best_i, best) = evals
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.fitness.total_cmp(&b.1.fitness))
+        .expect("21 duties");
+    let s = set.steps.len();
+    let mut map_rows = Vec::new();
+    let mut costs = vec![None; set.runs()];
+    for (i, &k) in set.stiffness.iter().enumerate() {
+        let total = |e: &Evaluation| (0..s).map(|d| e.costs[i * s + d]).sum::<f64>();
+        let (j, e) = evals
+            .iter()
+            .enumerate()
+            .min_by(|a, b| total(a.1).total_cmp(&total(b.1)))
+            .expect("21 duties");
+        for d in 0..s {
+            costs[i * s + d] = e.finished[i * s + d].then_some(e.costs[i * s + d]);
+        }
+        map_rows.push((k, duties[j], total(e)));
+    }
+    let optimal = Evaluation::from_costs(set, &costs);
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results/evaluate/sweep.json"));
+    let report = json!({
+        "impadm_version": env!("CARGO_PKG_VERSION"),
+        "training_set": crate::train::training_set_json(set),
+        "fixed": duties.iter().zip(&evals).map(|(n, e)| json!({"duty": n, "F": e.fitness, "R": e.rewards, "failed_runs": e.failures()})).collect::<Vec<_>>(),
+        "best_fixed": {"duty": duties[best_i], "F": best.fitness, "R": best.rewards},
+        "per_stiffness_optimal": {
+            "F": optimal.fitness,
+            "R": optimal.rewards,
+            "map": map_rows.iter().map(|(k, n, c)| json!({"stiffness": k, "duty": n, "cost": c})).collect::<Vec<_>>(),
+        },
+    });
+    write(&out, &(serde_json::to_string_pretty(&report)? + "\n"))?;
+    let csv_path = out.with_file_name("optimal.csv");
+    let mut csv_text = String::from("stiffness,duty,cost\n");
+    for (k, n, c) in &map_rows {
+        csv_text.push_str(&format!("{k},{n},{c:e}\n"));
+    }
+    write(&csv_path, &csv_text)?;
+    if !args.quiet {
+        println!(
+            "fixed duty on the {} training set ({} runs)",
+            set.plant.name(),
+            set.runs()
+        );
+        for (n, e) in duties.iter().zip(&evals) {
+            let mark = if (n - duties[best_i]).abs() < 1e-12 {
+                "  <- best"
+            } else {
+                ""
+            };
+            println!("  n = {n:.2}   F = {:.4e}{mark}", e.fitness);
+        }
+        println!(
+            "per-stiffness optimal n (knows k_e): F = {:.4e}  (best single n = {:.2}: F = {:.4e})",
+            optimal.fitness, duties[best_i], best.fitness
+        );
+        println!("wrote {} and {}", out.display(), csv_path.display());
+    }
+    Ok(())
+}
