@@ -15,7 +15,7 @@
 use impadm::mass::MassPlant;
 use impadm::policy::{DutyMap, NeuralPolicy};
 use impadm::sim::{FnObserver, Sample};
-use impadm::train::kernel::{LaneDuty, MASS_WIDTH, lane_duty};
+use impadm::train::kernel::{ARM_WIDTH, LaneDuty, MASS_WIDTH, lane_duty};
 use impadm::train::{BatchFitness, Candidate, PlantTemplate, TrainingSet, evaluate_reference};
 use rand::RngExt;
 use rand::SeedableRng;
@@ -52,6 +52,10 @@ fn candidates(n_random: usize, seed: u64) -> Vec<Candidate> {
 }
 
 fn check_costs(set: TrainingSet, cands: &[Candidate]) -> usize {
+    check_costs_within(set, cands, 1e-11)
+}
+
+fn check_costs_within(set: TrainingSet, cands: &[Candidate], rel: f64) -> usize {
     let fit = BatchFitness::new(set.clone()).unwrap();
     let batch = fit.costs(cands);
     let mut diverged = 0;
@@ -60,7 +64,7 @@ fn check_costs(set: TrainingSet, cands: &[Candidate]) -> usize {
         let outcomes = impadm::train::simulate_set(&set, c).unwrap();
         for (r, o) in outcomes.iter().enumerate() {
             let same = match (batch[ci][r], o.cost) {
-                (Some(a), Some(b)) => close(a, b, 1e-11),
+                (Some(a), Some(b)) => close(a, b, rel),
                 (None, None) => true,
                 _ => false,
             };
@@ -78,7 +82,7 @@ fn check_costs(set: TrainingSet, cands: &[Candidate]) -> usize {
         let got = &fit.evaluate(std::slice::from_ref(c))[0];
         assert_eq!(got.finished, want.finished, "candidate {ci}");
         assert!(
-            close(got.fitness, want.fitness, 1e-11),
+            close(got.fitness, want.fitness, rel),
             "candidate {ci}: F = {} vs {}",
             got.fitness,
             want.fitness
@@ -195,4 +199,94 @@ fn fitness_does_not_depend_on_lane_position_or_thread_count() {
     assert_eq!(a, b);
     assert_eq!(a, c);
     assert!(a.iter().all(|f| f.is_finite()));
+}
+
+fn arm_candidates(n_random: usize, seed: u64) -> Vec<Candidate> {
+    let mut c = vec![
+        Candidate::Impedance,
+        Candidate::Admittance,
+        Candidate::Fixed(0.45),
+        Candidate::Map(DutyMap::new(vec![10.0, 3210.0], vec![0.9, 0.3]).unwrap()),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for _ in 0..n_random {
+        // Scales like table 5.4's bounds (position 1500, velocity 1000, force 10).
+        let scale = [1500.0, 1000.0, 10.0, 1500.0, 1000.0, 10.0];
+        let p: Vec<f64> = (0..31)
+            .map(|i| {
+                let s = if i < 24 { 0.05 * scale[i % 6] } else { 10.0 };
+                s * (2.0 * rng.random::<f64>() - 1.0)
+            })
+            .collect();
+        c.push(Candidate::Neural(NeuralPolicy::from_params(6, &p).unwrap()));
+    }
+    c
+}
+
+/// The arm kernel's sines, cosines and `atan2` are vectorised (within 2 ulp of libm). The
+/// admittance set-point comes from inverse kinematics through `atan2`, and the joint servo
+/// (`k_p = 1e6`, about 1000 rad/s) turns its last-bit differences into ~1e-13 rad/s per sample,
+/// which add up over 1000 samples: the tolerances are 1e-11 rad and rad/s on the state at every
+/// sample (measured: up to ~2e-12) and 1e-10 relative on `J`; a run that diverges or fails does
+/// so at the same sample.
+#[test]
+fn arm_kernel_costs_and_states_equal_the_scalar_simulator() {
+    let mut set = TrainingSet::thesis_arm();
+    set.stiffness = vec![10.0, 1410.0, 3210.0];
+    let cands = arm_candidates(8, 21);
+    check_costs_within(set.clone(), &cands, 1e-10);
+    let fit = BatchFitness::new(set.clone()).unwrap();
+    let kernel = fit.arm_kernel().unwrap();
+    let period = set.plant.sim().timing.period_samples;
+    for r in [0, 5] {
+        let spec = set.run(r);
+        let lanes: Vec<LaneDuty> = cands[..ARM_WIDTH.min(cands.len())]
+            .iter()
+            .map(|c| lane_duty(c, spec.stiffness, period))
+            .collect();
+        let mut states = vec![Vec::new(); lanes.len()];
+        kernel.block(r, &lanes, |_, x, alive| {
+            for (i, s) in states.iter_mut().enumerate() {
+                if alive[i] {
+                    s.push([x[0].0[i], x[1].0[i], x[2].0[i], x[3].0[i]]);
+                }
+            }
+        });
+        let setup = set.arm_setup(&spec).unwrap();
+        for (i, c) in cands[..lanes.len()].iter().enumerate() {
+            let mut want = Vec::new();
+            let mut obs = FnObserver(|s: &Sample<'_, impadm::arm::ArmPlant>| {
+                want.push([s.state[0], s.state[1], s.state[2], s.state[3]])
+            });
+            setup.run_spec(&c.spec(spec.stiffness), &mut obs).unwrap();
+            assert_eq!(
+                states[i].len(),
+                want.len(),
+                "run {r}, candidate {i}: samples"
+            );
+            let worst = states[i]
+                .iter()
+                .zip(&want)
+                .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+                .fold(0.0, f64::max);
+            println!("run {r} candidate {i}: largest state difference {worst:.2e}");
+            for (k, (a, b)) in states[i].iter().zip(&want).enumerate() {
+                assert!(
+                    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-11),
+                    "run {r}, candidate {i}, sample {k}: kernel {a:?} vs simulate {b:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn arm_kernel_agrees_on_runs_that_fail_outside_the_workspace() {
+    // A 1.2 m step along the normal leaves the reachable annulus (|p| < 1.2 m): admittance
+    // set-points become unreachable and the run fails at the sample the scalar loop fails at.
+    let mut set = TrainingSet::thesis_arm();
+    set.stiffness = vec![10.0, 2010.0];
+    set.steps = vec![1.2, -0.5];
+    let failed = check_costs_within(set, &arm_candidates(3, 2), 1e-10);
+    assert!(failed >= 3, "only {failed} runs failed");
 }

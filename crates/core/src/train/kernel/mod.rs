@@ -5,8 +5,11 @@
 //! independent and each lane performs the same operations whatever its neighbours, so the result
 //! does not depend on the thread count, the block size or which lane a candidate lands in.
 
+mod arm;
 mod mass;
+pub mod vmath;
 
+pub use arm::{ArmKernel, WIDTH as ARM_WIDTH};
 pub use mass::{MassKernel, WIDTH as MASS_WIDTH};
 
 use super::fitness::{Candidate, Evaluation, simulate_set};
@@ -39,8 +42,7 @@ pub struct LaneResult {
 #[allow(clippy::large_enum_variant)] // one per training
 enum Kernel {
     Mass(MassKernel),
-    /// The arm: the scalar simulator, one run per task.
-    ArmScalar,
+    Arm(ArmKernel),
 }
 
 /// The fitness of many candidates on one training set, computed in batches.
@@ -62,7 +64,13 @@ impl BatchFitness {
                     .collect();
                 Kernel::Mass(MassKernel::new(&setups))
             }
-            PlantTemplate::Arm(_) => Kernel::ArmScalar,
+            PlantTemplate::Arm(_) => {
+                let setups: Vec<_> = set
+                    .run_specs()
+                    .map(|r| set.arm_setup(&r).expect("arm plant"))
+                    .collect();
+                Kernel::Arm(ArmKernel::new(&setups))
+            }
         };
         Ok(Self { set, kernel })
     }
@@ -84,51 +92,44 @@ impl BatchFitness {
                 assert_eq!(n.inputs(), self.set.plant.inputs(), "network inputs");
             }
         }
-        let mut out = vec![vec![None; runs]; candidates.len()];
-        match &self.kernel {
+        let lanes = |g: usize, w: usize, r: usize| -> Vec<LaneDuty> {
+            let ke = self.set.run(r).stiffness;
+            candidates[g * w..((g + 1) * w).min(candidates.len())]
+                .iter()
+                .map(|c| lane_duty(c, ke, period))
+                .collect()
+        };
+        let (w, results): (usize, Vec<(usize, usize, Vec<LaneResult>)>) = match &self.kernel {
             Kernel::Mass(k) => {
                 let w = MASS_WIDTH;
                 let groups = candidates.len().div_ceil(w);
-                let results: Vec<(usize, usize, [LaneResult; MASS_WIDTH])> = (0..groups * runs)
+                let res = (0..groups * runs)
                     .into_par_iter()
                     .map(|b| {
                         let (g, r) = (b / runs, b % runs);
-                        let ke = self.set.run(r).stiffness;
-                        let lanes: Vec<LaneDuty> = candidates
-                            [g * w..((g + 1) * w).min(candidates.len())]
-                            .iter()
-                            .map(|c| lane_duty(c, ke, period))
-                            .collect();
-                        (g, r, k.block(r, &lanes, |_, _, _, _| {}))
+                        (g, r, k.block(r, &lanes(g, w, r), |_, _, _, _| {}).to_vec())
                     })
                     .collect();
-                for (g, r, res) in results {
-                    for (i, lr) in res.iter().enumerate() {
-                        if let Some(row) = out.get_mut(g * w + i) {
-                            row[r] = lr.cost;
-                        }
-                    }
-                }
+                (w, res)
             }
-            Kernel::ArmScalar => {
-                let cells: Vec<Option<f64>> = (0..candidates.len() * runs)
+            Kernel::Arm(k) => {
+                let w = ARM_WIDTH;
+                let groups = candidates.len().div_ceil(w);
+                let res = (0..groups * runs)
                     .into_par_iter()
-                    .map(|j| {
-                        let (ci, r) = (j / runs, j % runs);
-                        let spec = self.set.run(r);
-                        let setup = self.set.arm_setup(&spec).expect("arm plant");
-                        let o = match candidates[ci].fixed_duty(spec.stiffness) {
-                            Some(n) => setup.run_hybrid(crate::policy::FixedDuty(n), &mut ()),
-                            None => match &candidates[ci] {
-                                Candidate::Neural(net) => setup.run_hybrid(*net, &mut ()),
-                                _ => unreachable!("every other candidate has a fixed duty"),
-                            },
-                        };
-                        o.cost
+                    .map(|b| {
+                        let (g, r) = (b / runs, b % runs);
+                        (g, r, k.block(r, &lanes(g, w, r), |_, _, _| {}).to_vec())
                     })
                     .collect();
-                for (j, c) in cells.into_iter().enumerate() {
-                    out[j / runs][j % runs] = c;
+                (w, res)
+            }
+        };
+        let mut out = vec![vec![None; runs]; candidates.len()];
+        for (g, r, res) in results {
+            for (i, lr) in res.iter().enumerate() {
+                if let Some(row) = out.get_mut(g * w + i) {
+                    row[r] = lr.cost;
                 }
             }
         }
@@ -179,7 +180,15 @@ impl BatchFitness {
     pub fn mass_kernel(&self) -> Option<&MassKernel> {
         match &self.kernel {
             Kernel::Mass(k) => Some(k),
-            Kernel::ArmScalar => None,
+            Kernel::Arm(_) => None,
+        }
+    }
+
+    /// The arm kernel, if the plant is the arm (for tests and benchmarks).
+    pub fn arm_kernel(&self) -> Option<&ArmKernel> {
+        match &self.kernel {
+            Kernel::Arm(k) => Some(k),
+            Kernel::Mass(_) => None,
         }
     }
 }
