@@ -245,7 +245,7 @@ fn print_evaluation(name: &str, set: &TrainingSet, e: &Evaluation) {
 /// Every fixed duty on the 0.05 grid, the best single one, and the per-stiffness optimum (the
 /// duty minimising the stiffness's summed cost over its steps).
 fn sweep(args: &Args, set: &TrainingSet) -> Result<()> {
-    let duties: Vec<f64> = (0..=20).map(|i| f64::from(i) * 0.05).collect();
+    let duties: Vec<f64> = (0..=20).map(|i| f64::from(i) / 20.0).collect();
     let evals: Vec<Evaluation> = duties
         .par_iter()
         .map(|&n| evaluate_reference(set, &Candidate::Fixed(n)))

@@ -451,7 +451,7 @@ fn finish(
         date: Some(utc_date()),
         impadm_version: Some(env!("CARGO_PKG_VERSION").into()),
         notes: Some(format!(
-            "R per step {:?}; last stage stopped because it {stop}; {}{}",
+            "R per step {:?}; the last stage stopped: {stop}; {}{}",
             eval.rewards,
             if stages.is_empty() { "" } else { "earlier: " },
             stages.join("; ")

@@ -2,10 +2,10 @@
 //!
 //! `cargo bench -p impadm --bench train_compare -- [seeds] [budget]`
 //!
-//! Runs the GA (MATLAB defaults, table 5.1 bounds, its stall test disabled so it spends the
-//! budget) and CMA-ES (defaults, IPOP restarts, the same bounds) for each seed until `budget`
-//! evaluations, and prints the best F at 2 000, 10 000 and 50 000 evaluations (or the budget):
-//! best, median and worst over the seeds.
+//! Runs the GA (MATLAB defaults, table 5.1 bounds, its stall test off so it spends the
+//! budget), CMA-ES (defaults: λ = 12, IPOP restarts, the same bounds) and CMA-ES with λ = 200
+//! (the GA's population) for each seed until `budget` evaluations, and prints the best F at
+//! 2 000, 10 000 and 50 000 evaluations (or the budget): best, median and worst over the seeds.
 
 use impadm::train::optim::{
     Bounds, CmaesSettings, GaSettings, OptimizerSettings, Plan, Trainer, run,
@@ -62,19 +62,20 @@ fn main() {
         .into_iter()
         .filter(|m| *m <= budget)
         .collect();
-    for name in ["ga", "cmaes"] {
+    for name in ["ga", "cmaes", "cmaes_200"] {
         let mut rows: Vec<Vec<f64>> = vec![Vec::new(); marks.len()];
         let t0 = Instant::now();
         for seed in 0..seeds {
             let optimizer = if name == "ga" {
                 let mut s = GaSettings::matlab(19);
-                s.function_tolerance = 0.0;
+                s.stall_generations = u64::MAX;
                 s.max_generations = Some(u64::MAX);
                 s.max_evaluations = Some(budget);
                 OptimizerSettings::Ga(s)
             } else {
                 OptimizerSettings::Cmaes(CmaesSettings {
                     max_evaluations: Some(budget),
+                    population: (name == "cmaes_200").then_some(200),
                     ..CmaesSettings::default()
                 })
             };
