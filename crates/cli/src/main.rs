@@ -1,12 +1,14 @@
 //! `impadm` — simulate, sweep, train and analyse the adaptive hybrid impedance/admittance
 //! controller. See `impadm --help`.
 
+mod evaluate;
 mod output;
 mod reproduce;
 mod simulate;
 mod stability;
 mod sweep;
 mod trace;
+mod train;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -70,6 +72,21 @@ enum Command {
     /// (`rho_period<δ>ms_delay<T_d>ms.png/.svg`) and `max_stable_duty.png/.svg`. Output is
     /// staged and moved into DIR only when complete.
     Stability(stability::Args),
+    /// Train the neural duty-cycle policy (GA with MATLAB `ga` semantics, or CMA-ES).
+    ///
+    /// Writes into DIR (default `results/train/<config stem>`): `config.resolved.toml`, `log.csv`
+    /// (one row per generation: best, mean and median F, evaluations, step, elapsed time),
+    /// `checkpoint.json` (replaced atomically every generation), and at the end `weights.json`
+    /// (with provenance), `evaluation.json` and `convergence.png`/`.svg`. Ctrl-C or a kill
+    /// loses at most the generation in progress: `--resume DIR` continues to the result an
+    /// uninterrupted run gives. See docs/TRAINING.md and the presets in configs/.
+    Train(train::Args),
+    /// Evaluate a policy on a training set: F = max(R_fwd, R_bwd) and every run's cost.
+    ///
+    /// POLICY is a weights file, a duty map CSV (`stiffness,duty`), `impedance` or
+    /// `admittance`; or use `--duty N`, or `--sweep` for every fixed n on the 0.05 grid with the
+    /// per-stiffness optimum. Prints a table and writes a JSON report.
+    Evaluate(evaluate::Args),
 }
 
 fn main() -> ExitCode {
@@ -79,6 +96,8 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Stability(args) => stability::run(&args),
+        Command::Train(args) => train::run_train(&args),
+        Command::Evaluate(args) => evaluate::run_evaluate(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

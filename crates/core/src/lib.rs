@@ -15,6 +15,7 @@
 //! * [`sim`] — the one loop that owns time: the two-rate digital loop of SPEC §1.
 //! * [`stability`] — the exact period map of the linear closed loop and its spectral radius
 //!   (thesis §2.6.2, eq 4.6).
+//! * [`train`] — offline training of the neural duty policy: fitness, batched kernels, optimisers.
 //!
 //! ```
 //! use impadm::mass::{MassSetup, ControllerKind};
@@ -42,6 +43,7 @@ pub mod sim;
 pub mod stability;
 pub mod target;
 pub mod timing;
+pub mod train;
 
 pub use error::{Fault, ParamError};
 pub use timing::Timing;

@@ -25,6 +25,7 @@ mod load;
 mod overrides;
 mod resolve;
 pub mod stability;
+pub mod train;
 pub mod weights;
 
 pub use doc::{
