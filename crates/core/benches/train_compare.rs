@@ -1,6 +1,6 @@
 //! GA vs CMA-ES on the 1-DOF training fitness at equal evaluation budgets (BENCHMARKS.md).
 //!
-//! `cargo bench -p impadm --bench train_compare -- [seeds] [budget]`
+//! `cargo bench -p impadm --bench train_compare -- [seeds] [budget] [ga|cmaes|cmaes_200 …]`
 //!
 //! Runs the GA (MATLAB defaults, table 5.1 bounds, its stall test off so it spends the
 //! budget), CMA-ES (defaults: λ = 12, IPOP restarts, the same bounds) and CMA-ES with λ = 200
@@ -51,10 +51,21 @@ fn at(trace: &[(u64, f64)], budget: u64) -> f64 {
 }
 
 fn main() {
-    let args: Vec<u64> = std::env::args()
+    let raw: Vec<String> = std::env::args()
         .skip(1)
-        .filter_map(|a| a.parse().ok())
+        .filter(|a| !a.starts_with("--"))
         .collect();
+    let args: Vec<u64> = raw.iter().filter_map(|a| a.parse().ok()).collect();
+    let names: Vec<&str> = raw
+        .iter()
+        .filter(|a| a.parse::<u64>().is_err())
+        .map(String::as_str)
+        .collect();
+    let names = if names.is_empty() {
+        vec!["ga", "cmaes", "cmaes_200"]
+    } else {
+        names
+    };
     let seeds = args.first().copied().unwrap_or(5);
     let budget = args.get(1).copied().unwrap_or(50_000);
     let fit = BatchFitness::new(TrainingSet::thesis_mass()).unwrap();
@@ -62,7 +73,7 @@ fn main() {
         .into_iter()
         .filter(|m| *m <= budget)
         .collect();
-    for name in ["ga", "cmaes", "cmaes_200"] {
+    for name in names {
         let mut rows: Vec<Vec<f64>> = vec![Vec::new(); marks.len()];
         let t0 = Instant::now();
         for seed in 0..seeds {
