@@ -147,7 +147,7 @@ fn mass_kernel_states_equal_the_scalar_states_at_every_sample() {
             .map(|c| lane_duty(c, spec.stiffness, period))
             .collect();
         let mut states = vec![Vec::new(); lanes.len()];
-        kernel.block(r, &lanes, |_, x, v, alive| {
+        kernel.block::<MASS_WIDTH, _>(r, &lanes, |_, x, v, alive| {
             for (i, s) in states.iter_mut().enumerate() {
                 if alive[i] {
                     s.push((x.0[i], v.0[i]));

@@ -42,8 +42,8 @@ pub const WIDTH: usize = 32;
 #[cfg(not(target_feature = "avx512f"))]
 pub const WIDTH: usize = 16;
 
-type L = Lanes<WIDTH>;
-type M = Mask<WIDTH>;
+/// The narrow block width for the last few candidates of a population.
+pub const NARROW: usize = 8;
 
 /// The constants every run of a 1-DOF training set shares, as the scalar code computes them.
 #[derive(Debug, Clone, Copy)]
@@ -165,15 +165,16 @@ impl MassKernel {
         self.runs.len()
     }
 
-    /// Simulates run `run` for up to `WIDTH` policies (`duties`), calling `observe(k, x, v, alive)`
-    /// at every sample that is measured.
-    pub fn block<O: FnMut(usize, &L, &L, &M)>(
+    /// Simulates run `run` for up to `W` policies (`duties`), calling `observe(k, x, v, alive)`
+    /// at every sample that is measured. `W` is [`WIDTH`] for full blocks and [`NARROW`] for a
+    /// population's remainder (any width computes the same numbers).
+    pub fn block<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Mask<W>)>(
         &self,
         run: usize,
         duties: &[LaneDuty],
         mut observe: O,
-    ) -> [LaneResult; WIDTH] {
-        assert!(!duties.is_empty() && duties.len() <= WIDTH);
+    ) -> [LaneResult; W] {
+        assert!(!duties.is_empty() && duties.len() <= W);
         let c = &self.c;
         let r = &self.runs[run];
         let lane = |i: usize| &duties[i.min(duties.len() - 1)];
@@ -181,25 +182,29 @@ impl MassKernel {
         let n = c.samples;
         let p = c.period;
         // Lane state.
-        let mut x = L::splat(0.0);
-        let mut v = L::splat(0.0);
-        let mut ae = L::splat(0.0);
-        let mut aed = L::splat(0.0);
-        let mut last_effort = L::splat(0.0);
-        let mut last_adm: M = [false; WIDTH];
-        let mut last_imp: M = [false; WIDTH];
-        let mut start = [0u32; WIDTH];
-        let mut alive: M = [true; WIDTH];
-        let mut samples = [0usize; WIDTH];
-        let (mut sum, mut first, mut last) = (L::splat(0.0), L::splat(0.0), L::splat(0.0));
+        let mut x = Lanes::<W>::splat(0.0);
+        let mut v = Lanes::<W>::splat(0.0);
+        let mut ae = Lanes::<W>::splat(0.0);
+        let mut aed = Lanes::<W>::splat(0.0);
+        let mut last_effort = Lanes::<W>::splat(0.0);
+        let mut last_adm: Mask<W> = [false; W];
+        let mut last_imp: Mask<W> = [false; W];
+        let mut start = [0u32; W];
+        let mut alive: Mask<W> = [true; W];
+        let mut samples = [0usize; W];
+        let (mut sum, mut first, mut last) = (
+            Lanes::<W>::splat(0.0),
+            Lanes::<W>::splat(0.0),
+            Lanes::<W>::splat(0.0),
+        );
         // The force delay line at the plant step (as `ForceSensor`), shared index, lane values.
         let len = c.delay_whole + 2;
-        let mut ring = vec![L::splat(0.0); len];
+        let mut ring = vec![Lanes::<W>::splat(0.0); len];
         ring[0] = nk * x;
         let (mut head, mut filled) = (0usize, 1usize);
-        let back = |ring: &[L], head: usize, filled: usize, b: usize| {
+        let back = |ring: &[Lanes<W>], head: usize, filled: usize, b: usize| {
             if b >= filled {
-                L::splat(0.0)
+                Lanes::<W>::splat(0.0)
             } else {
                 ring[(head + len - b) % len]
             }
@@ -209,12 +214,12 @@ impl MassKernel {
         let (cv_imp, cv_adm) = (c.neg_cv * c.inv_m, (c.neg_cv - c.kv) * c.inv_m);
         for k in 0..=n {
             // Divergence: a lane that leaves the bound or turns non-finite stops counting.
-            let mut bad: M = [false; WIDTH];
-            for i in 0..WIDTH {
+            let mut bad: Mask<W> = [false; W];
+            for i in 0..W {
                 bad[i] = !(x.0[i].abs() <= c.bound && v.0[i].is_finite());
             }
             if any(&bad) {
-                for i in 0..WIDTH {
+                for i in 0..W {
                     if bad[i] && alive[i] {
                         alive[i] = false;
                         x.0[i] = 0.0;
@@ -225,7 +230,7 @@ impl MassKernel {
                     }
                 }
             }
-            for i in 0..WIDTH {
+            for i in 0..W {
                 samples[i] += usize::from(alive[i]);
             }
             if !any(&alive) {
@@ -267,8 +272,8 @@ impl MassKernel {
                     *st = p - na;
                 }
             }
-            let mut adm: M = [false; WIDTH];
-            for i in 0..WIDTH {
+            let mut adm: Mask<W> = [false; W];
+            for i in 0..W {
                 adm[i] = slot >= start[i];
             }
             slot += 1;
@@ -289,8 +294,8 @@ impl MassKernel {
                     let xd = x + (f + c.kv * v) / c.kp;
                     let vd = v + (rate + c.kv_over_model * (f + meas)) / c.kp;
                     (
-                        L::select(&last_adm, ae, xd - cmd.pos),
-                        L::select(&last_adm, aed, vd - cmd.vel),
+                        Lanes::<W>::select(&last_adm, ae, xd - cmd.pos),
+                        Lanes::<W>::select(&last_adm, aed, vd - cmd.vel),
                     )
                 } else {
                     (ae, aed)
@@ -301,15 +306,15 @@ impl MassKernel {
             let z = &c.zoh;
             ae = (z.phi[(0, 0)] * e + z.phi[(0, 1)] * ed) + z.gamma[0] * meas;
             aed = (z.phi[(1, 0)] * e + z.phi[(1, 1)] * ed) + z.gamma[1] * meas;
-            last_effort = L::select(&adm, last_effort, f);
+            last_effort = Lanes::<W>::select(&adm, last_effort, f);
             last_adm = adm;
             last_imp = not(&adm);
             // Plant: substeps RK4 steps with the command held, the force recorded after each.
             let aff = Affine {
-                c0: L::select(&adm, (c.kp * spx) * c.inv_m, f * c.inv_m),
-                c1: L::select(&adm, (c.kp * spv) * c.inv_m, L::splat(0.0)),
-                cx: L::select(&adm, L::splat(cx_adm), L::splat(cx_imp)),
-                cv: L::select(&adm, L::splat(cv_adm), L::splat(cv_imp)),
+                c0: Lanes::<W>::select(&adm, (c.kp * spx) * c.inv_m, f * c.inv_m),
+                c1: Lanes::<W>::select(&adm, (c.kp * spv) * c.inv_m, Lanes::<W>::splat(0.0)),
+                cx: Lanes::<W>::select(&adm, Lanes::<W>::splat(cx_adm), Lanes::<W>::splat(cx_imp)),
+                cv: Lanes::<W>::select(&adm, Lanes::<W>::splat(cv_adm), Lanes::<W>::splat(cv_imp)),
             };
             let t = k as f64 * c.dt;
             for s in 0..c.substeps {
@@ -326,8 +331,8 @@ impl MassKernel {
                 }
             }
         }
-        let mut out = [LaneResult::default(); WIDTH];
-        for i in 0..WIDTH {
+        let mut out = [LaneResult::default(); W];
+        for i in 0..W {
             let finished = alive[i];
             out[i] = LaneResult {
                 cost: finished.then(|| {
@@ -397,26 +402,38 @@ impl Run {
 /// `c_v = −c_v/m`; admittance `c(τ) = k_p (x_d + ẋ_d τ)/m`, `c_x = −(k_p + k_e)/m`,
 /// `c_v = −(k_v + c_v)/m` (eq 2.17 with eq 2.6); `φ = F_c/m`.
 #[derive(Clone, Copy)]
-struct Affine {
-    c0: L,
-    c1: L,
-    cx: L,
-    cv: L,
+struct Affine<const W: usize> {
+    c0: Lanes<W>,
+    c1: Lanes<W>,
+    cx: Lanes<W>,
+    cv: Lanes<W>,
 }
 
 /// `ẍ` at a stage, with `ct = c(τ)` of the stage's time.
 #[inline(always)]
-fn acc(c: &Consts, a: &Affine, ct: L, x: L, v: L) -> L {
+fn acc<const W: usize>(
+    c: &Consts,
+    a: &Affine<W>,
+    ct: Lanes<W>,
+    x: Lanes<W>,
+    v: Lanes<W>,
+) -> Lanes<W> {
     a.cv.mul_add(v, a.cx.mul_add(x, ct)) - v.sign_times(c.phi)
 }
 
 /// One classic RK4 step of the plant in every lane (as [`crate::integrate::rk4`]).
 #[inline(always)]
-fn rk4(c: &Consts, a: &Affine, x: L, v: L, tau: [f64; 3]) -> (L, L) {
-    let (half, h, h6) = (L::splat(c.half), L::splat(c.h), L::splat(c.h6));
-    let ct0 = a.c1.mul_add(L::splat(tau[0]), a.c0);
-    let ct1 = a.c1.mul_add(L::splat(tau[1]), a.c0);
-    let ct2 = a.c1.mul_add(L::splat(tau[2]), a.c0);
+fn rk4<const W: usize>(
+    c: &Consts,
+    a: &Affine<W>,
+    x: Lanes<W>,
+    v: Lanes<W>,
+    tau: [f64; 3],
+) -> (Lanes<W>, Lanes<W>) {
+    let (half, h, h6) = (Lanes::splat(c.half), Lanes::splat(c.h), Lanes::splat(c.h6));
+    let ct0 = a.c1.mul_add(Lanes::splat(tau[0]), a.c0);
+    let ct1 = a.c1.mul_add(Lanes::splat(tau[1]), a.c0);
+    let ct2 = a.c1.mul_add(Lanes::splat(tau[2]), a.c0);
     let k1 = acc(c, a, ct0, x, v);
     let (x2, v2) = (v.mul_add(half, x), k1.mul_add(half, v));
     let k2 = acc(c, a, ct1, x2, v2);
@@ -424,7 +441,7 @@ fn rk4(c: &Consts, a: &Affine, x: L, v: L, tau: [f64; 3]) -> (L, L) {
     let k3 = acc(c, a, ct1, x3, v3);
     let (x4, v4) = (v3.mul_add(h, x), k3.mul_add(h, v));
     let k4 = acc(c, a, ct2, x4, v4);
-    let two = L::splat(2.0);
+    let two = Lanes::splat(2.0);
     (
         ((v2 + v3).mul_add(two, v) + v4).mul_add(h6, x),
         ((k2 + k3).mul_add(two, k1) + k4).mul_add(h6, v),

@@ -10,7 +10,7 @@ mod mass;
 pub mod vmath;
 
 pub use arm::{ArmKernel, WIDTH as ARM_WIDTH};
-pub use mass::{MassKernel, WIDTH as MASS_WIDTH};
+pub use mass::{MassKernel, NARROW as MASS_NARROW, WIDTH as MASS_WIDTH};
 
 use super::fitness::{Candidate, Evaluation, simulate_set};
 use super::set::{PlantTemplate, TrainingSet};
@@ -92,43 +92,49 @@ impl BatchFitness {
                 assert_eq!(n.inputs(), self.set.plant.inputs(), "network inputs");
             }
         }
-        let lanes = |g: usize, w: usize, r: usize| -> Vec<LaneDuty> {
+        // The lane duties of candidates `start..start + n` on run `r`.
+        let lanes = |start: usize, n: usize, r: usize| -> Vec<LaneDuty> {
             let ke = self.set.run(r).stiffness;
-            candidates[g * w..((g + 1) * w).min(candidates.len())]
+            candidates[start..(start + n).min(candidates.len())]
                 .iter()
                 .map(|c| lane_duty(c, ke, period))
                 .collect()
         };
-        let (w, results): (usize, Vec<(usize, usize, Vec<LaneResult>)>) = match &self.kernel {
-            Kernel::Mass(k) => {
-                let w = MASS_WIDTH;
-                let groups = candidates.len().div_ceil(w);
-                let res = (0..groups * runs)
-                    .into_par_iter()
-                    .map(|b| {
-                        let (g, r) = (b / runs, b % runs);
-                        (g, r, k.block(r, &lanes(g, w, r), |_, _, _, _| {}).to_vec())
-                    })
-                    .collect();
-                (w, res)
-            }
-            Kernel::Arm(k) => {
-                let w = ARM_WIDTH;
-                let groups = candidates.len().div_ceil(w);
-                let res = (0..groups * runs)
-                    .into_par_iter()
-                    .map(|b| {
-                        let (g, r) = (b / runs, b % runs);
-                        (g, r, k.block(r, &lanes(g, w, r), |_, _, _| {}).to_vec())
-                    })
-                    .collect();
-                (w, res)
-            }
+        // Blocks of (first candidate, width): full blocks, then for the mass the remainder in
+        // narrow blocks, so a population of 200 fills 200 lanes rather than 224.
+        let (wide, narrow) = match &self.kernel {
+            Kernel::Mass(_) => (MASS_WIDTH, MASS_NARROW),
+            Kernel::Arm(_) => (ARM_WIDTH, ARM_WIDTH),
         };
+        let full = candidates.len() / wide;
+        let mut blocks: Vec<(usize, usize)> = (0..full).map(|g| (g * wide, wide)).collect();
+        let mut start = full * wide;
+        while start < candidates.len() {
+            blocks.push((start, narrow));
+            start += narrow;
+        }
+        // (first candidate, run, the block's lanes), blocks × runs in parallel.
+        let results: Vec<(usize, usize, Vec<LaneResult>)> = (0..blocks.len() * runs)
+            .into_par_iter()
+            .map(|j| {
+                let ((start, w), r) = (blocks[j / runs], j % runs);
+                let l = lanes(start, w, r);
+                let res = match (&self.kernel, w == wide) {
+                    (Kernel::Mass(k), true) => {
+                        k.block::<MASS_WIDTH, _>(r, &l, |_, _, _, _| {}).to_vec()
+                    }
+                    (Kernel::Mass(k), false) => {
+                        k.block::<MASS_NARROW, _>(r, &l, |_, _, _, _| {}).to_vec()
+                    }
+                    (Kernel::Arm(k), _) => k.block(r, &l, |_, _, _| {}).to_vec(),
+                };
+                (start, r, res)
+            })
+            .collect();
         let mut out = vec![vec![None; runs]; candidates.len()];
-        for (g, r, res) in results {
+        for (start, r, res) in results {
             for (i, lr) in res.iter().enumerate() {
-                if let Some(row) = out.get_mut(g * w + i) {
+                if let Some(row) = out.get_mut(start + i) {
                     row[r] = lr.cost;
                 }
             }
