@@ -838,7 +838,7 @@ fn specialised(ctx: &Ctx) -> Result<Section> {
         id: "specialised".into(),
         title: "6. Specialised training at a known stiffness".into(),
         figures_of_thesis: "fig 6.21".into(),
-        text: "A network trained for one known stiffness, 1600 N/m (weights/mass_specialised_1600.json), against the hybrid with the best fixed n for that stiffness and the network trained over the whole range.".into(),
+        text: "A network trained for one known stiffness, 1600 N/m (weights/mass_specialised_1600/weights.json), against the hybrid with the best fixed n for that stiffness and the network trained over the whole range.".into(),
         ..Section::default()
     };
     let res = compare_all(
