@@ -72,3 +72,80 @@ fn quick_report_is_complete_and_self_contained() {
         "the page must not fetch anything"
     );
 }
+
+/// The "adaptive" column of the trained-policy table.
+fn adaptive_costs(report: &serde_json::Value) -> Vec<String> {
+    let s = report["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["id"] == "trained")
+        .expect("a trained section");
+    let t = &s["tables"][0];
+    let col = t["header"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|h| h == "adaptive")
+        .expect("an adaptive column");
+    t["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r[col].as_str().unwrap().to_string())
+        .collect()
+}
+
+fn quick_report(out: &Path, extra: &[&str]) -> serde_json::Value {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let o = Command::new(env!("CARGO_BIN_EXE_impadm"))
+        .args(["reproduce", "--quick", "-q", "--out"])
+        .arg(out)
+        .arg("--data")
+        .arg(&data)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "reproduce {extra:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
+/// `--retrain` trains new weights (cut short in quick mode), keeps them in the report folder,
+/// and the experiments use them: the adaptive policy's costs change.
+#[test]
+fn retrain_uses_the_newly_trained_weights() {
+    let tmp = tempfile::tempdir().unwrap();
+    let shipped = quick_report(&tmp.path().join("shipped"), &[]);
+    let out = tmp.path().join("retrained");
+    let retrained = quick_report(&out, &["--retrain"]);
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for name in ["mass_budget", "mass_specialised_1600", "arm_table_5_4"] {
+        let new =
+            std::fs::read_to_string(out.join(format!("retrained/weights/{name}/weights.json")))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let old =
+            std::fs::read_to_string(data.join(format!("weights/{name}/weights.json"))).unwrap();
+        assert_ne!(new, old, "{name} was not retrained");
+        assert!(
+            out.join(format!("retrained/weights/{name}/log.csv"))
+                .is_file()
+        );
+    }
+    let policies = retrained["provenance"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p[0] == "policies")
+        .unwrap()[1]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(policies.starts_with("retrained"), "{policies}");
+    let (a, b) = (adaptive_costs(&shipped), adaptive_costs(&retrained));
+    assert_eq!(a.len(), b.len());
+    assert_ne!(a, b, "the retrained policy gave the shipped policy's costs");
+}

@@ -20,6 +20,14 @@ pub struct Args {
     /// Coarse grids and short runs: every section, in well under a minute (what CI runs).
     #[arg(long)]
     pub quick: bool,
+    /// Retrain the policies the experiments use (the 1-DOF and 2-DOF networks and the
+    /// specialised 1600 N/m one, from `configs/<name>.toml`) instead of loading the shipped
+    /// weights, and run every experiment with the new ones. Adds about 2.5 minutes on 2 cores
+    /// (the default release build); with `--quick`, each training is cut to 2 generations of
+    /// 10 (a check of the pipeline, not a usable policy). The new weights, logs and the copies
+    /// of the scenarios that use them are kept in `DIR/retrained/`.
+    #[arg(long)]
+    pub retrain: bool,
     /// The folder holding `scenarios/`, `weights/` and `maps/` [default: found from the current
     /// folder upwards, else the source tree impadm was built from].
     #[arg(long, value_name = "DIR")]
@@ -103,9 +111,105 @@ fn utc_now() -> String {
     )
 }
 
+/// The shipped weights folders the experiments' scenarios load, each trained by
+/// `configs/<name>.toml`.
+const TRAINED: [&str; 3] = ["mass_budget", "mass_specialised_1600", "arm_table_5_4"];
+
+/// Copies the folder `from` into `to` (created), recursively.
+fn copy_dir(from: &Path, to: &Path) -> Result<()> {
+    std::fs::create_dir_all(to).with_context(|| format!("cannot create {}", to.display()))?;
+    for entry in
+        std::fs::read_dir(from).with_context(|| format!("cannot read {}", from.display()))?
+    {
+        let entry = entry?;
+        let dest = to.join(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            copy_dir(&entry.path(), &dest)?;
+        } else {
+            std::fs::copy(entry.path(), &dest)
+                .with_context(|| format!("cannot copy to {}", dest.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// `--retrain`: a copy of the data folder in `root/retrained` whose `weights/<name>` folders
+/// are trained anew; the scenarios load weights relative to themselves, so running the
+/// experiments from the copy runs them with the new weights. Returns the copy and one line per
+/// training for the report.
+fn retrain(data: &Path, root: &Path, quick: bool, quiet: bool) -> Result<(PathBuf, String)> {
+    let view = root.join("retrained");
+    for sub in ["scenarios", "maps", "configs", "weights"] {
+        copy_dir(&data.join(sub), &view.join(sub))?;
+    }
+    let mut lines = Vec::new();
+    for name in TRAINED {
+        let mut config = data.join("configs").join(format!("{name}.toml"));
+        if quick {
+            let text = std::fs::read_to_string(&config)
+                .with_context(|| format!("cannot read {}", config.display()))?;
+            let mut doc: toml::Table = toml::from_str(&text)
+                .with_context(|| format!("{}: not valid TOML", config.display()))?;
+            let opt = doc
+                .entry("optimizer")
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let toml::Value::Table(t) = opt {
+                t.insert("population".into(), toml::Value::Integer(10));
+                t.insert("max_generations".into(), toml::Value::Integer(2));
+                t.remove("max_evaluations");
+            }
+            config = view.join("configs").join(format!("{name}.quick.toml"));
+            std::fs::write(&config, toml::to_string(&doc)?)
+                .with_context(|| format!("cannot write {}", config.display()))?;
+        }
+        let out = view.join("weights").join(name);
+        std::fs::remove_dir_all(&out).ok();
+        if !quiet {
+            println!("retraining weights/{name} from {}", config.display());
+        }
+        crate::train::run_train(&crate::train::Args {
+            config: Some(config.clone()),
+            out: Some(out.clone()),
+            seed: None,
+            resume: None,
+            threads: None,
+            quiet,
+            stop_after: None,
+        })
+        .with_context(|| format!("retraining {name}"))?;
+        let path = out.join("weights.json");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let file: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not valid JSON", path.display()))?;
+        let p = &file["provenance"];
+        lines.push(format!(
+            "{name}: F = {} m² s after {} evaluations, {:.0} s",
+            p["fitness"]
+                .as_f64()
+                .map_or("?".into(), |f| format!("{f:.4e}")),
+            p["evaluations"].as_u64().unwrap_or(0),
+            p["wall_time_s"].as_f64().unwrap_or(0.0)
+        ));
+    }
+    Ok((view, lines.join("; ")))
+}
+
 pub fn run(args: &Args) -> Result<()> {
-    let data = find_data(args.data.as_deref())?;
+    let shipped = find_data(args.data.as_deref())?;
     let staging = Staging::new(&args.out)?;
+    let (data, policies) = if args.retrain {
+        let (view, lines) = retrain(&shipped, staging.dir(), args.quick, args.quiet)?;
+        (
+            view,
+            format!("retrained in this run (kept in retrained/weights/): {lines}"),
+        )
+    } else {
+        (
+            shipped.clone(),
+            "shipped weights in weights/ (see their provenance)".to_string(),
+        )
+    };
     let ctx = Ctx {
         data: data.clone(),
         root: staging.dir().to_path_buf(),
@@ -137,9 +241,9 @@ pub fn run(args: &Args) -> Result<()> {
             ("generated".into(), utc_now()),
             ("command".into(), std::env::args().collect::<Vec<_>>().join(" ")),
             ("mode".into(), if args.quick { "quick (coarse grids)".into() } else { "full".into() }),
-            ("policies".into(), "shipped weights in weights/ (see their provenance)".into()),
+            ("policies".into(), policies),
             ("seeds".into(), "each scenario file states its seed; noise streams are ChaCha8 seeded per run (docs/DECISIONS.md)".into()),
-            ("data".into(), data.display().to_string()),
+            ("data".into(), shipped.display().to_string()),
             ("wall time".into(), format!("{:.1} s", started.elapsed().as_secs_f64())),
         ],
         parameters: experiments::parameter_tables(),
