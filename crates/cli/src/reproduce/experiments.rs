@@ -11,19 +11,20 @@ use rayon::prelude::*;
 use std::path::Path;
 
 /// An experiment: its name and the function that runs it.
-pub type Experiment = (&'static str, fn(&Ctx) -> Result<Section>);
+/// An experiment: its section id (what `--only` takes), its name, and what runs it.
+pub type Experiment = (&'static str, &'static str, fn(&Ctx) -> Result<Section>);
 
 /// Every experiment, in report order.
 pub fn all() -> Vec<Experiment> {
     vec![
-        ("fixed duty cycles", fixed_duty),
-        ("optimal fixed duty", optimal_map),
-        ("trained policy", trained_policy),
-        ("time-varying stiffness", time_varying),
-        ("robustness", robustness),
-        ("specialised training", specialised),
-        ("command profiles", command_profiles),
-        ("stability maps", stability_maps),
+        ("fixed", "fixed duty cycles", fixed_duty),
+        ("optimal", "optimal fixed duty", optimal_map),
+        ("trained", "trained policy", trained_policy),
+        ("varying", "time-varying stiffness", time_varying),
+        ("robustness", "robustness", robustness),
+        ("specialised", "specialised training", specialised),
+        ("profiles", "command profiles", command_profiles),
+        ("stability", "stability maps", stability_maps),
     ]
 }
 

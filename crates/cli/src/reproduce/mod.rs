@@ -28,6 +28,10 @@ pub struct Args {
     /// of the scenarios that use them are kept in `DIR/retrained/`.
     #[arg(long)]
     pub retrain: bool,
+    /// Run only these sections (comma-separated ids: fixed, optimal, trained, varying,
+    /// robustness, specialised, profiles, stability).
+    #[arg(long, value_name = "IDS", value_delimiter = ',')]
+    pub only: Vec<String>,
     /// The folder holding `scenarios/`, `weights/` and `maps/` [default: found from the current
     /// folder upwards, else the source tree impadm was built from].
     #[arg(long, value_name = "DIR")]
@@ -196,8 +200,22 @@ fn retrain(data: &Path, root: &Path, quick: bool, quiet: bool) -> Result<(PathBu
 }
 
 pub fn run(args: &Args) -> Result<()> {
+    let mut list = experiments::all();
+    if !args.only.is_empty() {
+        let ids: Vec<&str> = list.iter().map(|e| e.0).collect();
+        for id in &args.only {
+            if !ids.contains(&id.as_str()) {
+                bail!(
+                    "--only: no section \"{id}\"; the sections are {}",
+                    ids.join(", ")
+                );
+            }
+        }
+        list.retain(|e| args.only.iter().any(|id| id == e.0));
+    }
     let shipped = find_data(args.data.as_deref())?;
     let staging = Staging::new(&args.out)?;
+    let started = Instant::now();
     let (data, policies) = if args.retrain {
         let (view, lines) = retrain(&shipped, staging.dir(), args.quick, args.quiet)?;
         (
@@ -215,7 +233,6 @@ pub fn run(args: &Args) -> Result<()> {
         root: staging.dir().to_path_buf(),
         quick: args.quick,
     };
-    let list = experiments::all();
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -225,9 +242,8 @@ pub fn run(args: &Args) -> Result<()> {
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}")
             .expect("a valid template"),
     );
-    let started = Instant::now();
     let mut sections: Vec<Section> = Vec::new();
-    for (name, f) in list {
+    for (_, name, f) in list {
         bar.set_message(name);
         let s = f(&ctx).with_context(|| format!("experiment \"{name}\""))?;
         sections.push(s);
@@ -241,6 +257,14 @@ pub fn run(args: &Args) -> Result<()> {
             ("generated".into(), utc_now()),
             ("command".into(), std::env::args().collect::<Vec<_>>().join(" ")),
             ("mode".into(), if args.quick { "quick (coarse grids)".into() } else { "full".into() }),
+            (
+                "sections".into(),
+                if args.only.is_empty() {
+                    "all".into()
+                } else {
+                    args.only.join(", ")
+                },
+            ),
             ("policies".into(), policies),
             ("seeds".into(), "each scenario file states its seed; noise streams are ChaCha8 seeded per run (docs/DECISIONS.md)".into()),
             ("data".into(), shipped.display().to_string()),

@@ -1,0 +1,111 @@
+//! The report's claims that hold in the full run (docs/CLAIMS.md), checked on the full-mode
+//! sections that run in seconds: fixed duty cycles, the trained policies, time-varying
+//! stiffness, robustness, specialised training and command profiles. (The optimal-n and
+//! stability sections' claims are checked by `sweep_claims.rs` and `stability_claims.rs` /
+//! `stability_arm_claims.rs` in the core crate, on the same computations.)
+//!
+//! The test also pins the findings: the claims the report states do *not* hold here. If one of
+//! them starts to hold (or a holding one fails), docs/CLAIMS.md and the report text are out of
+//! date, and this test says which.
+
+use std::path::Path;
+use std::process::Command;
+
+/// Claims (by the start of their statement) that hold in our simulator.
+const HOLD: &[&str] = &[
+    "In soft contact (10 N/m) admittance control beats impedance control",
+    "In soft contact the hybrid improves as n tends to 1",
+    "In stiff contact (3200 N/m) impedance control beats admittance control",
+    "In stiff contact admittance control keeps oscillating",
+    "At an intermediate stiffness (1300 N/m) some n in (0, 1) beats both",
+    "The best fixed n decreases as the stiffness rises",
+    "Arm, soft wall (10 N/m): n = 1 gives a better error than n = 0",
+    "Arm, stiff wall (3200 N/m): n = 0 gives a better error than n = 1",
+    "Arm, intermediate wall (1400 N/m): the hybrid can do better than both",
+    "Arm, stiff wall: the error along the wall stays around a millimetre",
+    "1-DOF: the adaptive hybrid beats both pure controllers at 10, 700, 2100 and 3200",
+    "1-DOF: the adaptive hybrid is comparable to the best fixed n",
+    "1-DOF: the network's n follows the best fixed n",
+    "Figs 6.10–6.11 — 1-DOF, piecewise-constant",
+    "A network trained at the known stiffness (1600 N/m) beats the best fixed n",
+];
+
+/// Claims the report states and that do not hold here: the findings of docs/CLAIMS.md.
+const FINDINGS: &[&str] = &[
+    "arm: the adaptive hybrid beats both pure controllers at 10, 700, 2100 and 3200",
+    "arm: the adaptive hybrid is comparable to the best fixed n",
+    "Figs 6.12–6.13 — 1-DOF, exponential",
+    "Figs 6.14–6.15 — arm, from 4500 N/m",
+    "1-DOF at 5000 N/m (outside the training range)",
+    "1-DOF, increased uncertainty: the adaptive hybrid beats both",
+    "1-DOF, increased uncertainty: the adaptive hybrid performs similarly",
+    "arm, increased uncertainty: the adaptive hybrid beats both",
+    "arm, increased uncertainty: the adaptive hybrid performs similarly",
+    "1-DOF: the step-trained policy beats both pure controllers on ramp",
+    "arm: the step-trained policy beats both pure controllers on ramp",
+];
+
+#[test]
+fn claims_of_the_full_run_hold_and_findings_are_stated() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("report");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let o = Command::new(env!("CARGO_BIN_EXE_impadm"))
+        .args([
+            "reproduce",
+            "-q",
+            "--only",
+            "fixed,trained,varying,robustness,specialised,profiles",
+            "--out",
+        ])
+        .arg(&out)
+        .arg("--data")
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "reproduce failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let claims: Vec<(String, bool, String)> = report["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|s| s["claims"].as_array().unwrap().iter())
+        .map(|c| {
+            (
+                c["statement"].as_str().unwrap().to_string(),
+                c["holds"].as_bool().unwrap(),
+                c["measured"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    let mut wrong = Vec::new();
+    for (list, want) in [(HOLD, true), (FINDINGS, false)] {
+        for prefix in list {
+            let found: Vec<_> = claims.iter().filter(|c| c.0.starts_with(prefix)).collect();
+            match found.as_slice() {
+                [c] if c.1 == want => {}
+                [c] => wrong.push(format!(
+                    "expected holds = {want}: {} — measured: {}",
+                    c.0, c.2
+                )),
+                _ => wrong.push(format!("{} claims start with \"{prefix}\"", found.len())),
+            }
+        }
+    }
+    assert_eq!(
+        claims.len(),
+        HOLD.len() + FINDINGS.len(),
+        "claims not in either list: {:?}",
+        claims
+            .iter()
+            .filter(|c| !HOLD.iter().chain(FINDINGS).any(|p| c.0.starts_with(p)))
+            .map(|c| &c.0)
+            .collect::<Vec<_>>()
+    );
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
