@@ -18,6 +18,7 @@ impl Staging {
     pub fn new(dest: &Path) -> Result<Self> {
         fs::create_dir_all(dest)
             .with_context(|| format!("cannot create output folder {}", dest.display()))?;
+        remove_stale(dest);
         let dir = dest.join(format!(".impadm-staging-{}", std::process::id()));
         if dir.exists() {
             fs::remove_dir_all(&dir).ok();
@@ -63,10 +64,58 @@ impl Staging {
     }
 }
 
+/// Removes staging folders left in `dest` by processes that no longer run (a command killed
+/// before it could clean up). Only where `/proc` tells which processes run (Linux).
+fn remove_stale(dest: &Path) {
+    let proc = Path::new("/proc");
+    if !proc.join("self").exists() {
+        return;
+    }
+    let Ok(entries) = fs::read_dir(dest) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(".impadm-staging-"))
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if !proc.join(pid.to_string()).exists() {
+            fs::remove_dir_all(entry.path()).ok();
+        }
+    }
+}
+
 impl Drop for Staging {
     fn drop(&mut self) {
         if !self.committed {
             fs::remove_dir_all(&self.dir).ok();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn staging_folders_of_dead_processes_are_removed_and_live_ones_kept() {
+        let tmp = tempfile::tempdir().unwrap();
+        // PID 4194304 is above Linux's pid_max limit, so no process has it.
+        let dead = tmp.path().join(".impadm-staging-4194304");
+        let live = tmp.path().join(format!(
+            ".impadm-staging-{}",
+            std::os::unix::process::parent_id()
+        ));
+        fs::create_dir_all(&dead).unwrap();
+        fs::create_dir_all(&live).unwrap();
+        let s = Staging::new(tmp.path()).unwrap();
+        assert!(!dead.exists(), "the dead process's folder is still there");
+        assert!(live.exists(), "a running process's folder was removed");
+        drop(s);
     }
 }
