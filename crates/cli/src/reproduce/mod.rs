@@ -17,7 +17,7 @@ pub struct Args {
     /// Output folder for the report (`index.html` and one folder per section).
     #[arg(long, short, value_name = "DIR", default_value = "report")]
     pub out: PathBuf,
-    /// Coarse grids and short runs: every section, in well under a minute (what CI runs).
+    /// Coarse grids and short runs: every section, in well under a minute (what the tests run).
     #[arg(long)]
     pub quick: bool,
     /// Retrain the policies the experiments use (the 1-DOF and 2-DOF networks and the
@@ -32,7 +32,7 @@ pub struct Args {
     /// robustness, specialised, profiles, stability).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,
-    /// The folder holding `scenarios/`, `weights/` and `maps/` [default: found from the current
+    /// The folder holding `scenarios/`, `weights/`, `maps/` and `configs/` [default: found from the current
     /// folder upwards, else the source tree impadm was built from].
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
