@@ -146,7 +146,7 @@ fn boundary_deviation(s: &ArmSetup, duty: f64, periods: usize, kick: f64) -> (f6
     let star = wall.from_env(m.offset.0, m.offset.1) + wall.contact();
     let mut dev = Vec::with_capacity(periods + 1);
     while !sim.is_done() {
-        if sim.sample_index() % p == 0 {
+        if sim.sample_index().is_multiple_of(p) {
             dev.push((plant.position(sim.plant_state()) - star).norm());
         }
         sim.step(&mut ());

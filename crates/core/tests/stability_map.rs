@@ -120,7 +120,7 @@ fn step_response_of_simulate_is_the_affine_period_recursion() {
         run.sim.divergence_bound = 1e6;
         let mut xs = Vec::new();
         let mut obs = FnObserver(|smp: &Sample<'_, MassPlant>| {
-            if smp.k % p == 0 {
+            if smp.k.is_multiple_of(p) {
                 xs.push(smp.position);
             }
         });

@@ -70,7 +70,7 @@ fn boundary_positions(s: &MassSetup, duty: f64, periods: usize) -> Vec<f64> {
     s.sim.samples = periods * p;
     let mut xs = Vec::with_capacity(periods + 1);
     let mut obs = FnObserver(|smp: &Sample<'_, MassPlant>| {
-        if smp.k % p == 0 {
+        if smp.k.is_multiple_of(p) {
             xs.push(smp.position);
         }
     });

@@ -522,13 +522,13 @@ fn plant_table(doc: &StabilityDoc, base: &Path) -> Result<(Table, Option<String>
                 "give the config's description at its top level",
             ));
         }
-        if let Some(Value::Table(env)) = setup.get("environment") {
-            if env.contains_key("stiffness") {
-                return Err(schema(
-                    "setup.environment.stiffness",
-                    "may not be set in a stability config: the stiffness is [grid] stiffness",
-                ));
-            }
+        if let Some(Value::Table(env)) = setup.get("environment")
+            && env.contains_key("stiffness")
+        {
+            return Err(schema(
+                "setup.environment.stiffness",
+                "may not be set in a stability config: the stiffness is [grid] stiffness",
+            ));
         }
         merge(&mut table, setup);
     }

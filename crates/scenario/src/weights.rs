@@ -206,14 +206,14 @@ impl WeightsFile {
                 self.parameters.len()
             ));
         }
-        if let Some(b) = &self.bounds {
-            if b.lower.len() != want || b.upper.len() != want {
-                return Err(format!(
-                    "bounds.lower/upper have {}/{} values, expected {want}",
-                    b.lower.len(),
-                    b.upper.len()
-                ));
-            }
+        if let Some(b) = &self.bounds
+            && (b.lower.len() != want || b.upper.len() != want)
+        {
+            return Err(format!(
+                "bounds.lower/upper have {}/{} values, expected {want}",
+                b.lower.len(),
+                b.upper.len()
+            ));
         }
         NeuralPolicy::from_params(names.len(), &self.parameters).map_err(|e| e.to_string())
     }

@@ -50,7 +50,7 @@ fn table_5_2_in_our_simulator() {
             s.command = CommandProfile::step(amp);
             let mut duties = Vec::new();
             let mut obs = FnObserver(|x: &Sample<'_, MassPlant>| {
-                if x.k % 20 == 0 && x.command.is_some() {
+                if x.k.is_multiple_of(20) && x.command.is_some() {
                     duties.push(x.duty);
                 }
             });

@@ -107,18 +107,18 @@ impl Evaluation {
 /// Runs `candidate` on every run of `set` with the scalar simulator.
 pub fn simulate_set(set: &TrainingSet, candidate: &Candidate) -> Result<Vec<Outcome>, ParamError> {
     set.validate()?;
-    if let Candidate::Neural(n) = candidate {
-        if n.inputs() != set.plant.inputs() {
-            return Err(ParamError::new(
-                "weights.inputs",
-                n.inputs() as f64,
-                format!(
-                    "the {} network has {} inputs",
-                    set.plant.name(),
-                    set.plant.inputs()
-                ),
-            ));
-        }
+    if let Candidate::Neural(n) = candidate
+        && n.inputs() != set.plant.inputs()
+    {
+        return Err(ParamError::new(
+            "weights.inputs",
+            n.inputs() as f64,
+            format!(
+                "the {} network has {} inputs",
+                set.plant.name(),
+                set.plant.inputs()
+            ),
+        ));
     }
     set.run_specs()
         .map(|r| {

@@ -129,16 +129,16 @@ impl Bounds {
         }
         for (i, (l, u)) in self.lower.iter().zip(&self.upper).enumerate() {
             for (name, b) in [("lower", l), ("upper", u)] {
-                if let Some(v) = b {
-                    if !v.is_finite() {
-                        return Err(format!("{name}[{i}] = {v} must be finite (or unbounded)"));
-                    }
+                if let Some(v) = b
+                    && !v.is_finite()
+                {
+                    return Err(format!("{name}[{i}] = {v} must be finite (or unbounded)"));
                 }
             }
-            if let (Some(l), Some(u)) = (l, u) {
-                if l > u {
-                    return Err(format!("lower[{i}] = {l} exceeds upper[{i}] = {u}"));
-                }
+            if let (Some(l), Some(u)) = (l, u)
+                && l > u
+            {
+                return Err(format!("lower[{i}] = {l} exceeds upper[{i}] = {u}"));
             }
         }
         Ok(())

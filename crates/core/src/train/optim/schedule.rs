@@ -253,24 +253,24 @@ impl Trainer {
         if let Some((_, f)) = self.best() {
             stats.best_so_far = stats.best_so_far.min(f);
         }
-        if let Some(stop) = self.current.stop() {
-            if let (0, Some(refine)) = (self.done.len(), self.plan.refine.clone()) {
-                let (best, fitness) = self.current.best().expect("a stopped stage has a best");
-                self.done.push(StageResult {
-                    optimizer: self.plan.optimizer.name().into(),
-                    bounds: self.current.bounds().clone(),
-                    best: best.clone(),
-                    fitness,
-                    evaluations: self.current.evaluations(),
-                    generations: self.current.generation(),
-                    stop,
-                });
-                let bounds = self
-                    .plan
-                    .bounds
-                    .around(&best, refine.relative, refine.absolute);
-                self.current = Stage::start(&refine.optimizer, bounds, self.seed, 1, Some(&best));
-            }
+        if let Some(stop) = self.current.stop()
+            && let (0, Some(refine)) = (self.done.len(), self.plan.refine.clone())
+        {
+            let (best, fitness) = self.current.best().expect("a stopped stage has a best");
+            self.done.push(StageResult {
+                optimizer: self.plan.optimizer.name().into(),
+                bounds: self.current.bounds().clone(),
+                best: best.clone(),
+                fitness,
+                evaluations: self.current.evaluations(),
+                generations: self.current.generation(),
+                stop,
+            });
+            let bounds = self
+                .plan
+                .bounds
+                .around(&best, refine.relative, refine.absolute);
+            self.current = Stage::start(&refine.optimizer, bounds, self.seed, 1, Some(&best));
         }
         stats
     }
