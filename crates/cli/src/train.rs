@@ -9,7 +9,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use impadm::train::optim::{GenerationStats, Observer, OptimizerSettings, Trainer, run};
-use impadm::train::{BatchFitness, Candidate, PlantTemplate, TrainingSet};
+use impadm::train::{BatchFitness, Candidate, PlantTemplate, SimdPath, TrainingSet};
 use impadm_plot::{Figure, Panel, Series, save_figure};
 use impadm_scenario::PlantKind;
 use impadm_scenario::train::{TrainConfig, load_train_str};
@@ -83,6 +83,20 @@ fn fnv1a(text: &str) -> String {
     format!("{h:016x}")
 }
 
+/// The kernels' CPU path from `IMPADM_SIMD`: unset, empty or `auto` the fastest this CPU
+/// supports, `portable` the portable one (whose results every CPU reproduces), `avx512`
+/// AVX-512 (an error where the CPU lacks it).
+pub fn simd_from_env() -> Result<SimdPath> {
+    let v = std::env::var("IMPADM_SIMD").unwrap_or_default();
+    match v.trim() {
+        "" | "auto" => Ok(SimdPath::detect()),
+        "portable" => Ok(SimdPath::Portable),
+        "avx512" if SimdPath::Avx512.supported() == SimdPath::Avx512 => Ok(SimdPath::Avx512),
+        "avx512" => bail!("IMPADM_SIMD=avx512, but this CPU does not support AVX-512"),
+        other => bail!("IMPADM_SIMD={other:?}: expected auto, portable or avx512"),
+    }
+}
+
 const LOG_HEADER: &str =
     "stage,generation,evaluations,best,mean,median,best_so_far,step,restart,elapsed_s";
 
@@ -98,7 +112,8 @@ pub fn run_train(args: &Args) -> Result<()> {
         Some(dir) => resume(dir, args)?,
         None => fresh(args)?,
     };
-    let fit = BatchFitness::new(config.set.clone()).map_err(|e| anyhow!("training set: {e}"))?;
+    let fit = BatchFitness::with_simd(config.set.clone(), simd_from_env()?)
+        .map_err(|e| anyhow!("training set: {e}"))?;
     let log_path = out.join("log.csv");
     let mut log = fs::OpenOptions::new()
         .append(true)
@@ -229,13 +244,13 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
     }
     let stored = load_train_str(&cp.config)
         .map_err(|e| anyhow!("{}: its configuration does not load: {e}", path.display()))?;
-    if let Some(s) = args.seed {
-        if s != stored.seed {
-            bail!(
-                "--seed {s} does not match the checkpoint's seed {}: resume with the same seed",
-                stored.seed
-            );
-        }
+    if let Some(s) = args.seed
+        && s != stored.seed
+    {
+        bail!(
+            "--seed {s} does not match the checkpoint's seed {}: resume with the same seed",
+            stored.seed
+        );
     }
     if let Some(cfg_path) = &args.config {
         let given = load_config(cfg_path, Some(args.seed.unwrap_or(stored.seed)))?;

@@ -1,13 +1,14 @@
 //! Fitness throughput of the batched kernels, in CPU time and wall time.
 //!
 //! `cargo bench -p impadm --bench train_speed [-- mass|arm] [generations]`
+//! (`IMPADM_SIMD=portable` forces the kernels' portable path; by default the CPU's fastest)
 //!
 //! Prints, for one generation of 200 candidates on the thesis's training set: the CPU time of one
 //! thread (from `/proc/thread-self/schedstat`, so a loaded machine does not inflate it), the ns
 //! per controller step per core that gives, and the wall time on all cores. Machine load is
 //! printed too: wall times taken while others compute are not the machine's speed.
 
-use impadm::train::{BatchFitness, TrainingSet};
+use impadm::train::{BatchFitness, SimdPath, TrainingSet};
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
 use std::time::Instant;
@@ -56,10 +57,15 @@ fn main() {
     };
     let steps = set.runs() as f64 * set.plant.sim().samples as f64;
     let t0 = Instant::now();
-    let fit = BatchFitness::new(set).unwrap();
+    let simd = match std::env::var("IMPADM_SIMD").as_deref() {
+        Ok("portable") => SimdPath::Portable,
+        _ => SimdPath::detect(),
+    };
+    let fit = BatchFitness::with_simd(set, simd).unwrap();
     println!(
-        "{plant}: precomputation {:.1} ms",
-        t0.elapsed().as_secs_f64() * 1e3
+        "{plant}: precomputation {:.1} ms, kernel path {}",
+        t0.elapsed().as_secs_f64() * 1e3,
+        fit.simd().name()
     );
     let dim = fit.set().plant.parameter_count();
     let pop = population(200, dim, 1);

@@ -15,8 +15,10 @@
 use impadm::mass::MassPlant;
 use impadm::policy::{DutyMap, NeuralPolicy};
 use impadm::sim::{FnObserver, Sample};
-use impadm::train::kernel::{ARM_WIDTH, LaneDuty, MASS_WIDTH, lane_duty};
-use impadm::train::{BatchFitness, Candidate, PlantTemplate, TrainingSet, evaluate_reference};
+use impadm::train::kernel::{ARM_WIDTH, LaneDuty, MASS_WIDTH_AVX512, lane_duty};
+use impadm::train::{
+    BatchFitness, Candidate, PlantTemplate, SimdPath, TrainingSet, evaluate_reference,
+};
 use rand::RngExt;
 use rand::SeedableRng;
 use rand::rngs::ChaCha8Rng;
@@ -55,8 +57,28 @@ fn check_costs(set: TrainingSet, cands: &[Candidate]) -> usize {
     check_costs_within(set, cands, 1e-11)
 }
 
+/// The paths this CPU can run: the portable one, and AVX-512 where it has it.
+fn paths() -> Vec<SimdPath> {
+    let mut p = vec![SimdPath::Portable];
+    if SimdPath::detect() == SimdPath::Avx512 {
+        p.push(SimdPath::Avx512);
+    } else {
+        println!("no AVX-512 on this CPU: the portable path only");
+    }
+    p
+}
+
 fn check_costs_within(set: TrainingSet, cands: &[Candidate], rel: f64) -> usize {
-    let fit = BatchFitness::new(set.clone()).unwrap();
+    let mut diverged = 0;
+    for simd in paths() {
+        diverged = check_costs_on(simd, set.clone(), cands, rel);
+    }
+    diverged
+}
+
+fn check_costs_on(simd: SimdPath, set: TrainingSet, cands: &[Candidate], rel: f64) -> usize {
+    let fit = BatchFitness::with_simd(set.clone(), simd).unwrap();
+    assert_eq!(fit.simd(), simd);
     let batch = fit.costs(cands);
     let mut diverged = 0;
     let mut worst = 0.0f64;
@@ -70,7 +92,7 @@ fn check_costs_within(set: TrainingSet, cands: &[Candidate], rel: f64) -> usize 
             };
             assert!(
                 same,
-                "candidate {ci} ({c:?}), run {r}: kernel {:?} vs simulate {:?} ({:?})",
+                "{simd:?}: candidate {ci} ({c:?}), run {r}: kernel {:?} vs simulate {:?} ({:?})",
                 batch[ci][r], o.cost, o.fault
             );
             if let (Some(a), Some(b)) = (batch[ci][r], o.cost) {
@@ -88,7 +110,7 @@ fn check_costs_within(set: TrainingSet, cands: &[Candidate], rel: f64) -> usize 
             want.fitness
         );
     }
-    println!("largest relative cost difference: {worst:.2e}");
+    println!("{simd:?}: largest relative cost difference: {worst:.2e}");
     diverged
 }
 
@@ -135,10 +157,16 @@ fn mass_kernel_agrees_with_a_fractional_delay_and_without_noise() {
 
 #[test]
 fn mass_kernel_states_equal_the_scalar_states_at_every_sample() {
+    for simd in paths() {
+        mass_states_on(simd);
+    }
+}
+
+fn mass_states_on(simd: SimdPath) {
     let set = TrainingSet::thesis_mass();
-    let fit = BatchFitness::new(set.clone()).unwrap();
+    let fit = BatchFitness::with_simd(set.clone(), simd).unwrap();
     let kernel = fit.mass_kernel().unwrap();
-    let cands = candidates(MASS_WIDTH - 6, 5);
+    let cands = candidates(MASS_WIDTH_AVX512 - 6, 5);
     let period = set.plant.sim().timing.period_samples;
     for r in [0, 13, 33] {
         let spec = set.run(r);
@@ -147,7 +175,7 @@ fn mass_kernel_states_equal_the_scalar_states_at_every_sample() {
             .map(|c| lane_duty(c, spec.stiffness, period))
             .collect();
         let mut states = vec![Vec::new(); lanes.len()];
-        kernel.block::<MASS_WIDTH, _>(r, &lanes, |_, x, v, alive| {
+        kernel.block::<MASS_WIDTH_AVX512, _>(r, &lanes, |_, x, v, alive| {
             for (i, s) in states.iter_mut().enumerate() {
                 if alive[i] {
                     s.push((x.0[i], v.0[i]));
@@ -168,7 +196,7 @@ fn mass_kernel_states_equal_the_scalar_states_at_every_sample() {
             for (k, (a, b)) in states[i].iter().zip(&want).enumerate() {
                 assert!(
                     (a.0 - b.0).abs() <= 1e-12 && (a.1 - b.1).abs() <= 1e-12,
-                    "run {r}, candidate {i}, sample {k}: kernel {a:?} vs simulate {b:?}"
+                    "{simd:?}: run {r}, candidate {i}, sample {k}: kernel {a:?} vs simulate {b:?}"
                 );
             }
         }
@@ -179,7 +207,7 @@ fn mass_kernel_states_equal_the_scalar_states_at_every_sample() {
 fn fitness_does_not_depend_on_lane_position_or_thread_count() {
     let set = TrainingSet::thesis_mass();
     let fit = BatchFitness::new(set).unwrap();
-    let pop: Vec<Vec<f64>> = candidates(MASS_WIDTH + 5, 9)
+    let pop: Vec<Vec<f64>> = candidates(MASS_WIDTH_AVX512 + 5, 9)
         .into_iter()
         .filter_map(|c| match c {
             Candidate::Neural(n) => Some(n.params()),
@@ -235,7 +263,13 @@ fn arm_kernel_costs_and_states_equal_the_scalar_simulator() {
     set.stiffness = vec![10.0, 1410.0, 3210.0];
     let cands = arm_candidates(8, 21);
     check_costs_within(set.clone(), &cands, 1e-10);
-    let fit = BatchFitness::new(set.clone()).unwrap();
+    for simd in paths() {
+        arm_states_on(simd, &set, &cands);
+    }
+}
+
+fn arm_states_on(simd: SimdPath, set: &TrainingSet, cands: &[Candidate]) {
+    let fit = BatchFitness::with_simd(set.clone(), simd).unwrap();
     let kernel = fit.arm_kernel().unwrap();
     let period = set.plant.sim().timing.period_samples;
     for r in [0, 5] {
@@ -269,11 +303,11 @@ fn arm_kernel_costs_and_states_equal_the_scalar_simulator() {
                 .zip(&want)
                 .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
                 .fold(0.0, f64::max);
-            println!("run {r} candidate {i}: largest state difference {worst:.2e}");
+            println!("{simd:?}: run {r} candidate {i}: largest state difference {worst:.2e}");
             for (k, (a, b)) in states[i].iter().zip(&want).enumerate() {
                 assert!(
                     a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-11),
-                    "run {r}, candidate {i}, sample {k}: kernel {a:?} vs simulate {b:?}"
+                    "{simd:?}: run {r}, candidate {i}, sample {k}: kernel {a:?} vs simulate {b:?}"
                 );
             }
         }
@@ -289,4 +323,46 @@ fn arm_kernel_agrees_on_runs_that_fail_outside_the_workspace() {
     set.steps = vec![1.2, -0.5];
     let failed = check_costs_within(set, &arm_candidates(3, 2), 1e-10);
     assert!(failed >= 3, "only {failed} runs failed");
+}
+
+/// The AVX-512 and the portable path run the same lane operations in the same order (no fused
+/// multiply-adds on either unless the whole build targets FMA): the 1-DOF fitness is
+/// bit-identical. The arm's differs only by its trigonometry (full on AVX-512, rotation on the
+/// portable path), both within a few ulp of libm: within 1e-12 relative.
+#[test]
+fn the_avx512_and_portable_paths_give_the_same_fitness() {
+    if SimdPath::detect() != SimdPath::Avx512 {
+        println!("no AVX-512 on this CPU: nothing to compare");
+        return;
+    }
+    let mass = TrainingSet::thesis_mass();
+    let pop: Vec<Vec<f64>> = candidates(2 * MASS_WIDTH_AVX512 + 11, 17)
+        .into_iter()
+        .filter_map(|c| match c {
+            Candidate::Neural(n) => Some(n.params()),
+            _ => None,
+        })
+        .collect();
+    let a = BatchFitness::with_simd(mass.clone(), SimdPath::Avx512).unwrap();
+    let p = BatchFitness::with_simd(mass, SimdPath::Portable).unwrap();
+    assert_eq!((a.simd(), p.simd()), (SimdPath::Avx512, SimdPath::Portable));
+    let (fa, fp) = (a.fitness(&pop), p.fitness(&pop));
+    for (i, (x, y)) in fa.iter().zip(&fp).enumerate() {
+        assert_eq!(x.to_bits(), y.to_bits(), "mass candidate {i}: {x} vs {y}");
+    }
+    let mut arm = TrainingSet::thesis_arm();
+    arm.stiffness = vec![10.0, 1410.0, 3210.0];
+    let pop: Vec<Vec<f64>> = arm_candidates(12, 23)
+        .into_iter()
+        .filter_map(|c| match c {
+            Candidate::Neural(n) => Some(n.params()),
+            _ => None,
+        })
+        .collect();
+    let a = BatchFitness::with_simd(arm.clone(), SimdPath::Avx512).unwrap();
+    let p = BatchFitness::with_simd(arm, SimdPath::Portable).unwrap();
+    let (fa, fp) = (a.fitness(&pop), p.fitness(&pop));
+    for (i, (x, y)) in fa.iter().zip(&fp).enumerate() {
+        assert!(close(*x, *y, 1e-12), "arm candidate {i}: {x} vs {y}");
+    }
 }

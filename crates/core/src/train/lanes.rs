@@ -1,7 +1,8 @@
 //! Structure-of-arrays lanes: `W` independent runs side by side, one `f64` per lane.
 //!
 //! Every operation is a loop over the lanes with no dependency between them, which the compiler
-//! turns into vector instructions (SSE2 on any x86-64, AVX-512 with `-C target-cpu=native`), and
+//! turns into vector instructions (SSE2 on any x86-64; AVX-512 inside the kernels' runtime
+//! dispatch, [`crate::train::simd`], or with `-C target-cpu=native`), and
 //! `W` larger than one register gives the out-of-order core independent chains to overlap. The
 //! arithmetic in each lane is the scalar arithmetic, operation for operation (no fused
 //! multiply-add, no reassociation), so a lane computes what the scalar code computes.

@@ -5,6 +5,7 @@
 //! * [`kernel`] — the same fitness for many candidates at once, in structure-of-arrays lanes
 //!   spread over the cores.
 //! * [`lanes`] — the lane type the kernels are written in.
+//! * [`simd`] — the kernels' runtime CPU dispatch (AVX-512 or portable).
 //! * [`optim`] — the GA (MATLAB `ga` semantics), CMA-ES, and the two-stage schedule.
 //!
 //! Everything here is pure: no files, no printing; optimisers report through observers.
@@ -14,7 +15,9 @@ pub mod kernel;
 pub mod lanes;
 pub mod optim;
 pub mod set;
+pub mod simd;
 
 pub use fitness::{Candidate, Evaluation, evaluate_reference, simulate_set};
 pub use kernel::BatchFitness;
 pub use set::{PlantTemplate, RunSpec, TrainingSet};
+pub use simd::SimdPath;

@@ -21,6 +21,7 @@ use crate::integrate::Zoh2;
 use crate::policy::quantize;
 use crate::reference::Reference;
 use crate::train::lanes::{Lanes, Mask, and, any, not};
+use crate::train::simd::{Job, SimdPath, dispatch};
 use nalgebra::Vector2;
 use rand::RngExt;
 use rand::SeedableRng;
@@ -94,11 +95,10 @@ fn trig(q1: L, q2: L) -> TrigL {
 }
 
 /// The sines and cosines at `(q1, q2)` by rotation from those at `(r1, r2)`, or in full where a
-/// step exceeds the rotation's range. Where the build targets AVX-512, in full always: there the
-/// full evaluation measured faster (BENCHMARKS.md), elsewhere the rotation (about 30 %).
+/// step exceeds the rotation's range; with `FULL`, in full always (see [`ArmKernel::block`]).
 #[inline(always)]
-fn trig_near(q1: L, q2: L, r1: L, r2: L, rt: &TrigL) -> TrigL {
-    if cfg!(target_feature = "avx512f") {
+fn trig_near<const FULL: bool>(q1: L, q2: L, r1: L, r2: L, rt: &TrigL) -> TrigL {
+    if FULL {
         return trig(q1, q2);
     }
     let (d1, d2) = (q1 - r1, q2 - r2);
@@ -289,15 +289,17 @@ struct Run {
 pub struct ArmKernel {
     c: Consts,
     runs: Vec<Run>,
+    simd: SimdPath,
 }
 
 impl ArmKernel {
-    /// Precomputes the reference, command and noise of each setup.
+    /// Precomputes the reference, command and noise of each setup; blocks run on `simd` where
+    /// this CPU supports it, else on the portable path.
     ///
     /// # Panics
     /// If a setup's stiffness is not constant, or the setups differ in anything but stiffness,
     /// command, seed and stream.
-    pub fn new(setups: &[ArmSetup]) -> Self {
+    pub fn new(setups: &[ArmSetup], simd: SimdPath) -> Self {
         let first = &setups[0];
         let sim = first.sim;
         let t = sim.timing;
@@ -379,7 +381,11 @@ impl ArmKernel {
                 Run::new(s)
             })
             .collect();
-        Self { c, runs }
+        Self {
+            c,
+            runs,
+            simd: simd.supported(),
+        }
     }
 
     /// Number of runs.
@@ -387,9 +393,50 @@ impl ArmKernel {
         self.runs.len()
     }
 
+    /// The path the blocks run on.
+    pub fn simd(&self) -> SimdPath {
+        self.simd
+    }
+
     /// Simulates run `run` for up to `WIDTH` policies, calling `observe(k, state, alive)` with
     /// `[q1, q2, q̇1, q̇2]` at every sample that is measured.
+    ///
+    /// On the AVX-512 path the configuration's sines and cosines are evaluated in full at every RK4
+    /// stage; on the portable path they rotate from the plant step's first stage (cheaper
+    /// there). The two differ in the last bits, so the arm's fitness is deterministic for a
+    /// given seed and path, and the paths agree to ~1e-12 relative, not bitwise.
     pub fn block<O: FnMut(usize, &[L; 4], &M)>(
+        &self,
+        run: usize,
+        duties: &[LaneDuty],
+        observe: O,
+    ) -> [LaneResult; WIDTH] {
+        match self.simd {
+            SimdPath::Avx512 => dispatch(
+                self.simd,
+                ArmBlock::<'_, O, true> {
+                    kernel: self,
+                    run,
+                    duties,
+                    observe,
+                },
+            ),
+            SimdPath::Portable => dispatch(
+                self.simd,
+                ArmBlock::<'_, O, false> {
+                    kernel: self,
+                    run,
+                    duties,
+                    observe,
+                },
+            ),
+        }
+    }
+
+    /// [`Self::block`]'s body, inlined into the dispatching function of each path; `FULL`:
+    /// sines and cosines in full at every stage, else by rotation within a plant step.
+    #[inline(always)]
+    fn block_body<O: FnMut(usize, &[L; 4], &M), const FULL: bool>(
         &self,
         run: usize,
         duties: &[LaneDuty],
@@ -613,7 +660,7 @@ impl ArmKernel {
                     &held,
                     taus[1],
                     &x2,
-                    &trig_near(x2[0], x2[1], r1, r2, &rt),
+                    &trig_near::<FULL>(x2[0], x2[1], r1, r2, &rt),
                 );
                 let x3 = axpy(&x, &k2, c.half);
                 let k3 = deriv(
@@ -622,7 +669,7 @@ impl ArmKernel {
                     &held,
                     taus[1],
                     &x3,
-                    &trig_near(x3[0], x3[1], r1, r2, &rt),
+                    &trig_near::<FULL>(x3[0], x3[1], r1, r2, &rt),
                 );
                 let x4 = axpy(&x, &k3, c.h);
                 let k4 = deriv(
@@ -631,7 +678,7 @@ impl ArmKernel {
                     &held,
                     taus[2],
                     &x4,
-                    &trig_near(x4[0], x4[1], r1, r2, &rt),
+                    &trig_near::<FULL>(x4[0], x4[1], r1, r2, &rt),
                 );
                 let mut xn = [L::splat(0.0); 4];
                 for j in 0..4 {
@@ -641,7 +688,7 @@ impl ArmKernel {
                 tr = if s + 1 == c.substeps {
                     trig(q1, q2)
                 } else {
-                    trig_near(q1, q2, r1, r2, &rt)
+                    trig_near::<FULL>(q1, q2, r1, r2, &rt)
                 };
                 head += 1;
                 if head == len {
@@ -702,6 +749,23 @@ impl ArmKernel {
         let pd = ml.position(&t2);
         let vd = ml.velocity(&t2, sw);
         ((pd.0 - p0.0, pd.1 - p0.1), (vd.0 - v0.0, vd.1 - v0.1))
+    }
+}
+
+/// A block's arguments, for [`dispatch`].
+struct ArmBlock<'a, O, const FULL: bool> {
+    kernel: &'a ArmKernel,
+    run: usize,
+    duties: &'a [LaneDuty],
+    observe: O,
+}
+
+impl<O: FnMut(usize, &[L; 4], &M), const FULL: bool> Job for ArmBlock<'_, O, FULL> {
+    type Out = [LaneResult; WIDTH];
+    #[inline(always)]
+    fn run(self) -> Self::Out {
+        self.kernel
+            .block_body::<O, FULL>(self.run, self.duties, self.observe)
     }
 }
 

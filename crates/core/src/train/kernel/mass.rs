@@ -29,18 +29,17 @@ use crate::policy::quantize;
 use crate::profile::Ref1;
 use crate::reference::Reference;
 use crate::train::lanes::{Lanes, Mask, and, any, not};
+use crate::train::simd::{Job, SimdPath, dispatch};
 use rand::RngExt;
 use rand::SeedableRng;
 use rand::rngs::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-/// Lanes per block: four AVX-512 registers per value where the build targets AVX-512, so the
+/// Lanes per full block on the AVX-512 path: four 512-bit registers per value, so the
 /// out-of-order core has independent chains to overlap (measured best in BENCHMARKS.md).
-#[cfg(target_feature = "avx512f")]
-pub const WIDTH: usize = 32;
-/// Lanes per block (eight SSE2 registers per value on a portable build).
-#[cfg(not(target_feature = "avx512f"))]
-pub const WIDTH: usize = 16;
+pub const WIDTH_AVX512: usize = 32;
+/// Lanes per full block on the portable path (eight SSE2 registers per value).
+pub const WIDTH_PORTABLE: usize = 16;
 
 /// The narrow block width for the last few candidates of a population.
 pub const NARROW: usize = 8;
@@ -92,15 +91,17 @@ struct Run {
 pub struct MassKernel {
     c: Consts,
     runs: Vec<Run>,
+    simd: SimdPath,
 }
 
 impl MassKernel {
-    /// Precomputes the reference, command and noise of each setup.
+    /// Precomputes the reference, command and noise of each setup; blocks run on `simd` where
+    /// this CPU supports it, else on the portable path.
     ///
     /// # Panics
     /// If a setup's stiffness is not constant (the training set's are), or the setups differ in
     /// anything but stiffness, command, seed and stream.
-    pub fn new(setups: &[MassSetup]) -> Self {
+    pub fn new(setups: &[MassSetup], simd: SimdPath) -> Self {
         let first = &setups[0];
         let sim = first.sim;
         let t = sim.timing;
@@ -157,7 +158,11 @@ impl MassKernel {
                 Run::new(s)
             })
             .collect();
-        Self { c, runs }
+        Self {
+            c,
+            runs,
+            simd: simd.supported(),
+        }
     }
 
     /// Number of runs.
@@ -165,10 +170,42 @@ impl MassKernel {
         self.runs.len()
     }
 
+    /// The path the blocks run on.
+    pub fn simd(&self) -> SimdPath {
+        self.simd
+    }
+
+    /// The full block width of the path: [`WIDTH_AVX512`] or [`WIDTH_PORTABLE`].
+    pub fn width(&self) -> usize {
+        match self.simd {
+            SimdPath::Avx512 => WIDTH_AVX512,
+            SimdPath::Portable => WIDTH_PORTABLE,
+        }
+    }
+
     /// Simulates run `run` for up to `W` policies (`duties`), calling `observe(k, x, v, alive)`
-    /// at every sample that is measured. `W` is [`WIDTH`] for full blocks and [`NARROW`] for a
-    /// population's remainder (any width computes the same numbers).
+    /// at every sample that is measured. `W` is [`Self::width`] for full blocks and [`NARROW`]
+    /// for a population's remainder; any width and either path compute the same numbers.
     pub fn block<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Mask<W>)>(
+        &self,
+        run: usize,
+        duties: &[LaneDuty],
+        observe: O,
+    ) -> [LaneResult; W] {
+        dispatch(
+            self.simd,
+            MassBlock {
+                kernel: self,
+                run,
+                duties,
+                observe,
+            },
+        )
+    }
+
+    /// [`Self::block`]'s body, inlined into the dispatching function of each path.
+    #[inline(always)]
+    fn block_body<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Mask<W>)>(
         &self,
         run: usize,
         duties: &[LaneDuty],
@@ -346,6 +383,23 @@ impl MassKernel {
             };
         }
         out
+    }
+}
+
+/// A block's arguments, for [`dispatch`].
+struct MassBlock<'a, const W: usize, O> {
+    kernel: &'a MassKernel,
+    run: usize,
+    duties: &'a [LaneDuty],
+    observe: O,
+}
+
+impl<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Mask<W>)> Job for MassBlock<'_, W, O> {
+    type Out = [LaneResult; W];
+    #[inline(always)]
+    fn run(self) -> Self::Out {
+        self.kernel
+            .block_body::<W, O>(self.run, self.duties, self.observe)
     }
 }
 

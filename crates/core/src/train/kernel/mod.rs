@@ -10,10 +10,14 @@ mod mass;
 pub mod vmath;
 
 pub use arm::{ArmKernel, WIDTH as ARM_WIDTH};
-pub use mass::{MassKernel, NARROW as MASS_NARROW, WIDTH as MASS_WIDTH};
+pub use mass::{
+    MassKernel, NARROW as MASS_NARROW, WIDTH_AVX512 as MASS_WIDTH_AVX512,
+    WIDTH_PORTABLE as MASS_WIDTH_PORTABLE,
+};
 
 use super::fitness::{Candidate, Evaluation, simulate_set};
 use super::set::{PlantTemplate, TrainingSet};
+use super::simd::SimdPath;
 use crate::error::ParamError;
 use crate::policy::{NeuralPolicy, quantize};
 use rayon::prelude::*;
@@ -53,8 +57,15 @@ pub struct BatchFitness {
 }
 
 impl BatchFitness {
-    /// Validates `set` and precomputes what its runs share (reference, command, noise).
+    /// Validates `set` and precomputes what its runs share (reference, command, noise); the
+    /// kernels run on the fastest path this CPU supports ([`SimdPath::detect`]).
     pub fn new(set: TrainingSet) -> Result<Self, ParamError> {
+        Self::with_simd(set, SimdPath::detect())
+    }
+
+    /// As [`Self::new`], on `simd` where this CPU supports it, else on the portable path
+    /// ([`Self::simd`] tells which). [`SimdPath::Portable`] forces the portable path.
+    pub fn with_simd(set: TrainingSet, simd: SimdPath) -> Result<Self, ParamError> {
         set.validate()?;
         let kernel = match &set.plant {
             PlantTemplate::Mass(_) => {
@@ -62,17 +73,25 @@ impl BatchFitness {
                     .run_specs()
                     .map(|r| set.mass_setup(&r).expect("mass plant"))
                     .collect();
-                Kernel::Mass(MassKernel::new(&setups))
+                Kernel::Mass(MassKernel::new(&setups, simd))
             }
             PlantTemplate::Arm(_) => {
                 let setups: Vec<_> = set
                     .run_specs()
                     .map(|r| set.arm_setup(&r).expect("arm plant"))
                     .collect();
-                Kernel::Arm(ArmKernel::new(&setups))
+                Kernel::Arm(ArmKernel::new(&setups, simd))
             }
         };
         Ok(Self { set, kernel })
+    }
+
+    /// The path the kernels run on.
+    pub fn simd(&self) -> SimdPath {
+        match &self.kernel {
+            Kernel::Mass(k) => k.simd(),
+            Kernel::Arm(k) => k.simd(),
+        }
     }
 
     /// The training set.
@@ -103,7 +122,7 @@ impl BatchFitness {
         // Blocks of (first candidate, width): full blocks, then for the mass the remainder in
         // narrow blocks, so a population of 200 fills 200 lanes rather than 224.
         let (wide, narrow) = match &self.kernel {
-            Kernel::Mass(_) => (MASS_WIDTH, MASS_NARROW),
+            Kernel::Mass(k) => (k.width(), MASS_NARROW),
             Kernel::Arm(_) => (ARM_WIDTH, ARM_WIDTH),
         };
         let full = candidates.len() / wide;
@@ -119,11 +138,14 @@ impl BatchFitness {
             .map(|j| {
                 let ((start, w), r) = (blocks[j / runs], j % runs);
                 let l = lanes(start, w, r);
-                let res = match (&self.kernel, w == wide) {
-                    (Kernel::Mass(k), true) => {
-                        k.block::<MASS_WIDTH, _>(r, &l, |_, _, _, _| {}).to_vec()
-                    }
-                    (Kernel::Mass(k), false) => {
+                let res = match (&self.kernel, w) {
+                    (Kernel::Mass(k), MASS_WIDTH_AVX512) => k
+                        .block::<MASS_WIDTH_AVX512, _>(r, &l, |_, _, _, _| {})
+                        .to_vec(),
+                    (Kernel::Mass(k), MASS_WIDTH_PORTABLE) => k
+                        .block::<MASS_WIDTH_PORTABLE, _>(r, &l, |_, _, _, _| {})
+                        .to_vec(),
+                    (Kernel::Mass(k), _) => {
                         k.block::<MASS_NARROW, _>(r, &l, |_, _, _, _| {}).to_vec()
                     }
                     (Kernel::Arm(k), _) => k.block(r, &l, |_, _, _| {}).to_vec(),
