@@ -326,9 +326,8 @@ fn arm_kernel_agrees_on_runs_that_fail_outside_the_workspace() {
 }
 
 /// The AVX-512 and the portable path run the same lane operations in the same order (no fused
-/// multiply-adds on either unless the whole build targets FMA): the 1-DOF fitness is
-/// bit-identical. The arm's differs only by its trigonometry (full on AVX-512, rotation on the
-/// portable path), both within a few ulp of libm: within 1e-12 relative.
+/// multiply-adds on either unless the whole build targets FMA; the same trigonometry): the
+/// fitness of both plants is bit-identical.
 #[test]
 fn the_avx512_and_portable_paths_give_the_same_fitness() {
     if SimdPath::detect() != SimdPath::Avx512 {
@@ -363,6 +362,6 @@ fn the_avx512_and_portable_paths_give_the_same_fitness() {
     let p = BatchFitness::with_simd(arm, SimdPath::Portable).unwrap();
     let (fa, fp) = (a.fitness(&pop), p.fitness(&pop));
     for (i, (x, y)) in fa.iter().zip(&fp).enumerate() {
-        assert!(close(*x, *y, 1e-12), "arm candidate {i}: {x} vs {y}");
+        assert_eq!(x.to_bits(), y.to_bits(), "arm candidate {i}: {x} vs {y}");
     }
 }

@@ -7,8 +7,10 @@
 //!
 //! Neither path uses fused multiply-adds unless the whole build targets FMA (Rust does not
 //! contract `a * b + c`, and [`crate::train::lanes::Lanes::mul_add`] decides by the build's
-//! target, not the function's), and both paths run the same lane operations in the same order,
-//! so on one build the AVX-512 and the portable path give bit-identical fitness.
+//! target, not the function's), and both paths run the same lane operations in the same order
+//! (the arm's trigonometry included), so the AVX-512 and the portable path give bit-identical
+//! fitness: a training is deterministic for a given seed whatever CPU runs it. (A build with
+//! `-C target-cpu=native` fuses multiply-adds, and its results differ in the last bits.)
 
 use std::sync::OnceLock;
 

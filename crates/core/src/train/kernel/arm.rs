@@ -7,9 +7,10 @@
 //! law (eq 3.12), the Cartesian admittance model with inverse kinematics and the joint servo
 //! (eq 3.13–3.16), the joint-space transfer, the delayed noisy force sensor and the cost. The
 //! differences are rounding only: sines, cosines and `atan2` come from the vectorised
-//! [`super::vmath`] (within 2 ulp of libm), and the configuration's sines and cosines at the end
-//! of a plant step are reused by the next step's first stage (the scalar code computes them
-//! twice). The tests compare costs and states with the scalar simulator.
+//! [`super::vmath`] (within 2 ulp of libm), within a plant step they rotate from the step's
+//! first stage, and the configuration's sines and cosines at the end of a plant step are reused
+//! by the next step's first stage (the scalar code computes them twice). The tests compare costs
+//! and states with the scalar simulator.
 
 // Lane loops index several arrays in step: the index form is what vectorises, and reads best.
 #![allow(clippy::needless_range_loop)]
@@ -95,12 +96,11 @@ fn trig(q1: L, q2: L) -> TrigL {
 }
 
 /// The sines and cosines at `(q1, q2)` by rotation from those at `(r1, r2)`, or in full where a
-/// step exceeds the rotation's range; with `FULL`, in full always (see [`ArmKernel::block`]).
+/// step exceeds the rotation's range. On every path: the rotation measured faster than the full
+/// evaluation on the portable (by about 30 %) and on the AVX-512 path (by 25 %, BENCHMARKS.md),
+/// and one choice for all keeps the paths' results bit-identical.
 #[inline(always)]
-fn trig_near<const FULL: bool>(q1: L, q2: L, r1: L, r2: L, rt: &TrigL) -> TrigL {
-    if FULL {
-        return trig(q1, q2);
-    }
+fn trig_near(q1: L, q2: L, r1: L, r2: L, rt: &TrigL) -> TrigL {
     let (d1, d2) = (q1 - r1, q2 - r2);
     if any(&d1.abs().gt(ROTATE_LIMIT)) || any(&d2.abs().gt(ROTATE_LIMIT)) {
         return trig(q1, q2);
@@ -401,42 +401,27 @@ impl ArmKernel {
     /// Simulates run `run` for up to `WIDTH` policies, calling `observe(k, state, alive)` with
     /// `[q1, q2, q̇1, q̇2]` at every sample that is measured.
     ///
-    /// On the AVX-512 path the configuration's sines and cosines are evaluated in full at every RK4
-    /// stage; on the portable path they rotate from the plant step's first stage (cheaper
-    /// there). The two differ in the last bits, so the arm's fitness is deterministic for a
-    /// given seed and path, and the paths agree to ~1e-12 relative, not bitwise.
+    /// Both paths ([`SimdPath`]) run the same lane operations: the results are bit-identical.
     pub fn block<O: FnMut(usize, &[L; 4], &M)>(
         &self,
         run: usize,
         duties: &[LaneDuty],
         observe: O,
     ) -> [LaneResult; WIDTH] {
-        match self.simd {
-            SimdPath::Avx512 => dispatch(
-                self.simd,
-                ArmBlock::<'_, O, true> {
-                    kernel: self,
-                    run,
-                    duties,
-                    observe,
-                },
-            ),
-            SimdPath::Portable => dispatch(
-                self.simd,
-                ArmBlock::<'_, O, false> {
-                    kernel: self,
-                    run,
-                    duties,
-                    observe,
-                },
-            ),
-        }
+        dispatch(
+            self.simd,
+            ArmBlock {
+                kernel: self,
+                run,
+                duties,
+                observe,
+            },
+        )
     }
 
-    /// [`Self::block`]'s body, inlined into the dispatching function of each path; `FULL`:
-    /// sines and cosines in full at every stage, else by rotation within a plant step.
+    /// [`Self::block`]'s body, inlined into the dispatching function of each path.
     #[inline(always)]
-    fn block_body<O: FnMut(usize, &[L; 4], &M), const FULL: bool>(
+    fn block_body<O: FnMut(usize, &[L; 4], &M)>(
         &self,
         run: usize,
         duties: &[LaneDuty],
@@ -660,7 +645,7 @@ impl ArmKernel {
                     &held,
                     taus[1],
                     &x2,
-                    &trig_near::<FULL>(x2[0], x2[1], r1, r2, &rt),
+                    &trig_near(x2[0], x2[1], r1, r2, &rt),
                 );
                 let x3 = axpy(&x, &k2, c.half);
                 let k3 = deriv(
@@ -669,7 +654,7 @@ impl ArmKernel {
                     &held,
                     taus[1],
                     &x3,
-                    &trig_near::<FULL>(x3[0], x3[1], r1, r2, &rt),
+                    &trig_near(x3[0], x3[1], r1, r2, &rt),
                 );
                 let x4 = axpy(&x, &k3, c.h);
                 let k4 = deriv(
@@ -678,7 +663,7 @@ impl ArmKernel {
                     &held,
                     taus[2],
                     &x4,
-                    &trig_near::<FULL>(x4[0], x4[1], r1, r2, &rt),
+                    &trig_near(x4[0], x4[1], r1, r2, &rt),
                 );
                 let mut xn = [L::splat(0.0); 4];
                 for j in 0..4 {
@@ -688,7 +673,7 @@ impl ArmKernel {
                 tr = if s + 1 == c.substeps {
                     trig(q1, q2)
                 } else {
-                    trig_near::<FULL>(q1, q2, r1, r2, &rt)
+                    trig_near(q1, q2, r1, r2, &rt)
                 };
                 head += 1;
                 if head == len {
@@ -753,19 +738,19 @@ impl ArmKernel {
 }
 
 /// A block's arguments, for [`dispatch`].
-struct ArmBlock<'a, O, const FULL: bool> {
+struct ArmBlock<'a, O> {
     kernel: &'a ArmKernel,
     run: usize,
     duties: &'a [LaneDuty],
     observe: O,
 }
 
-impl<O: FnMut(usize, &[L; 4], &M), const FULL: bool> Job for ArmBlock<'_, O, FULL> {
+impl<O: FnMut(usize, &[L; 4], &M)> Job for ArmBlock<'_, O> {
     type Out = [LaneResult; WIDTH];
     #[inline(always)]
     fn run(self) -> Self::Out {
         self.kernel
-            .block_body::<O, FULL>(self.run, self.duties, self.observe)
+            .block_body::<O>(self.run, self.duties, self.observe)
     }
 }
 
