@@ -80,6 +80,9 @@ enum Command {
     /// (with provenance), `evaluation.json` and `convergence.png`/`.svg`. Ctrl-C or a kill
     /// loses at most the generation in progress: `--resume DIR` continues to the result an
     /// uninterrupted run gives. See docs/TRAINING.md and the presets in configs/.
+    ///
+    /// The fitness kernels use AVX-512 where the CPU has it, with the same results as the
+    /// portable code; `IMPADM_SIMD=portable` (or `avx512`, default `auto`) forces a path.
     Train(train::Args),
     /// Evaluate a policy on a training set: F = max(R_fwd, R_bwd) and every run's cost.
     ///

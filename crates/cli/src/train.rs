@@ -83,11 +83,14 @@ fn fnv1a(text: &str) -> String {
     format!("{h:016x}")
 }
 
-/// The kernels' CPU path from `IMPADM_SIMD`: unset, empty or `auto` the fastest this CPU
-/// supports, `portable` the portable one (whose results every CPU reproduces), `avx512`
-/// AVX-512 (an error where the CPU lacks it).
+/// The kernels' CPU path from `IMPADM_SIMD` (see [`parse_simd`]).
 pub fn simd_from_env() -> Result<SimdPath> {
-    let v = std::env::var("IMPADM_SIMD").unwrap_or_default();
+    parse_simd(&std::env::var("IMPADM_SIMD").unwrap_or_default())
+}
+
+/// `IMPADM_SIMD`'s value: empty or `auto` the fastest path this CPU supports, `portable` the
+/// portable one, `avx512` AVX-512 (an error where the CPU lacks it). All give the same results.
+pub fn parse_simd(v: &str) -> Result<SimdPath> {
     match v.trim() {
         "" | "auto" => Ok(SimdPath::detect()),
         "portable" => Ok(SimdPath::Portable),
@@ -107,12 +110,13 @@ pub fn run_train(args: &Args) -> Result<()> {
             .build_global()
             .context("cannot set the thread count")?;
     }
+    let simd = simd_from_env()?;
     let started = Instant::now();
     let (out, config, source, mut trainer, log_rows, wall_before) = match &args.resume {
         Some(dir) => resume(dir, args)?,
         None => fresh(args)?,
     };
-    let fit = BatchFitness::with_simd(config.set.clone(), simd_from_env()?)
+    let fit = BatchFitness::with_simd(config.set.clone(), simd)
         .map_err(|e| anyhow!("training set: {e}"))?;
     let log_path = out.join("log.csv");
     let mut log = fs::OpenOptions::new()

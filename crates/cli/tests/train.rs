@@ -362,3 +362,41 @@ fn evaluate_reports_every_kind_of_policy() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a weights file"));
 }
+
+/// `IMPADM_SIMD` chooses the kernels' CPU path; every path trains to the same weights (the
+/// paths are bit-identical), and a value that names no path is refused.
+#[test]
+fn every_simd_path_trains_to_the_same_weights() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = config(tmp.path(), SMALL);
+    let run = |name: &str, simd: &str| {
+        let out = tmp.path().join(name);
+        let o = impadm()
+            .env("IMPADM_SIMD", simd)
+            .args(["train", s(&cfg), "--out", s(&out), "-q"])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "IMPADM_SIMD={simd}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        json(&out.join("weights.json"))
+    };
+    let auto = run("auto", "auto");
+    let portable = run("portable", "portable");
+    assert_eq!(auto["parameters"], portable["parameters"]);
+    assert_eq!(
+        auto["provenance"]["fitness"],
+        portable["provenance"]["fitness"]
+    );
+    let o = impadm()
+        .env("IMPADM_SIMD", "sse9")
+        .args(["train", s(&cfg), "--out", s(&tmp.path().join("bad")), "-q"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("IMPADM_SIMD"), "{err}");
+    assert!(!tmp.path().join("bad").exists(), "nothing is written");
+}

@@ -98,3 +98,28 @@ pub(crate) fn dispatch<J: Job>(path: SimdPath, job: J) -> J::Out {
 unsafe fn run_avx512<J: Job>(job: J) -> J::Out {
     job.run()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_probe_is_stable_and_supported_never_widens() {
+        let p = SimdPath::detect();
+        assert_eq!(SimdPath::detect(), p);
+        assert_eq!(p.supported(), p);
+        assert_eq!(SimdPath::Portable.supported(), SimdPath::Portable);
+        assert!(matches!(
+            (p, SimdPath::Avx512.supported()),
+            (SimdPath::Avx512, SimdPath::Avx512) | (SimdPath::Portable, SimdPath::Portable)
+        ));
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(
+            p == SimdPath::Avx512,
+            std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512bw")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+        );
+    }
+}

@@ -97,7 +97,7 @@ fn trig(q1: L, q2: L) -> TrigL {
 
 /// The sines and cosines at `(q1, q2)` by rotation from those at `(r1, r2)`, or in full where a
 /// step exceeds the rotation's range. On every path: the rotation measured faster than the full
-/// evaluation on the portable (by about 30 %) and on the AVX-512 path (by 25 %, BENCHMARKS.md),
+/// evaluation on the portable (by about 30 %) and on the AVX-512 path (by a third, BENCHMARKS.md),
 /// and one choice for all keeps the paths' results bit-identical.
 #[inline(always)]
 fn trig_near(q1: L, q2: L, r1: L, r2: L, rt: &TrigL) -> TrigL {
