@@ -7,9 +7,10 @@
 //! law (eq 3.12), the Cartesian admittance model with inverse kinematics and the joint servo
 //! (eq 3.13–3.16), the joint-space transfer, the delayed noisy force sensor and the cost. The
 //! differences are rounding only: sines, cosines and `atan2` come from the vectorised
-//! [`super::vmath`] (within 2 ulp of libm), and the configuration's sines and cosines at the end
-//! of a plant step are reused by the next step's first stage (the scalar code computes them
-//! twice). The tests compare costs and states with the scalar simulator.
+//! [`super::vmath`] (within 2 ulp of libm), within a plant step they rotate from the step's
+//! first stage, and the configuration's sines and cosines at the end of a plant step are reused
+//! by the next step's first stage (the scalar code computes them twice). The tests compare costs
+//! and states with the scalar simulator.
 
 // Lane loops index several arrays in step: the index form is what vectorises, and reads best.
 #![allow(clippy::needless_range_loop)]
@@ -21,6 +22,7 @@ use crate::integrate::Zoh2;
 use crate::policy::quantize;
 use crate::reference::Reference;
 use crate::train::lanes::{Lanes, Mask, and, any, not};
+use crate::train::simd::{Job, SimdPath, dispatch};
 use nalgebra::Vector2;
 use rand::RngExt;
 use rand::SeedableRng;
@@ -94,13 +96,11 @@ fn trig(q1: L, q2: L) -> TrigL {
 }
 
 /// The sines and cosines at `(q1, q2)` by rotation from those at `(r1, r2)`, or in full where a
-/// step exceeds the rotation's range. Where the build targets AVX-512, in full always: there the
-/// full evaluation measured faster (BENCHMARKS.md), elsewhere the rotation (about 30 %).
+/// step exceeds the rotation's range. On every path: the rotation measured faster than the full
+/// evaluation on the portable (by about 30 %) and on the AVX-512 path (by a third, BENCHMARKS.md),
+/// and one choice for all keeps the paths' results bit-identical.
 #[inline(always)]
 fn trig_near(q1: L, q2: L, r1: L, r2: L, rt: &TrigL) -> TrigL {
-    if cfg!(target_feature = "avx512f") {
-        return trig(q1, q2);
-    }
     let (d1, d2) = (q1 - r1, q2 - r2);
     if any(&d1.abs().gt(ROTATE_LIMIT)) || any(&d2.abs().gt(ROTATE_LIMIT)) {
         return trig(q1, q2);
@@ -289,15 +289,17 @@ struct Run {
 pub struct ArmKernel {
     c: Consts,
     runs: Vec<Run>,
+    simd: SimdPath,
 }
 
 impl ArmKernel {
-    /// Precomputes the reference, command and noise of each setup.
+    /// Precomputes the reference, command and noise of each setup; blocks run on `simd` where
+    /// this CPU supports it, else on the portable path.
     ///
     /// # Panics
     /// If a setup's stiffness is not constant, or the setups differ in anything but stiffness,
     /// command, seed and stream.
-    pub fn new(setups: &[ArmSetup]) -> Self {
+    pub fn new(setups: &[ArmSetup], simd: SimdPath) -> Self {
         let first = &setups[0];
         let sim = first.sim;
         let t = sim.timing;
@@ -379,7 +381,11 @@ impl ArmKernel {
                 Run::new(s)
             })
             .collect();
-        Self { c, runs }
+        Self {
+            c,
+            runs,
+            simd: simd.supported(),
+        }
     }
 
     /// Number of runs.
@@ -387,9 +393,35 @@ impl ArmKernel {
         self.runs.len()
     }
 
+    /// The path the blocks run on.
+    pub fn simd(&self) -> SimdPath {
+        self.simd
+    }
+
     /// Simulates run `run` for up to `WIDTH` policies, calling `observe(k, state, alive)` with
     /// `[q1, q2, q̇1, q̇2]` at every sample that is measured.
+    ///
+    /// Both paths ([`SimdPath`]) run the same lane operations: the results are bit-identical.
     pub fn block<O: FnMut(usize, &[L; 4], &M)>(
+        &self,
+        run: usize,
+        duties: &[LaneDuty],
+        observe: O,
+    ) -> [LaneResult; WIDTH] {
+        dispatch(
+            self.simd,
+            ArmBlock {
+                kernel: self,
+                run,
+                duties,
+                observe,
+            },
+        )
+    }
+
+    /// [`Self::block`]'s body, inlined into the dispatching function of each path.
+    #[inline(always)]
+    fn block_body<O: FnMut(usize, &[L; 4], &M)>(
         &self,
         run: usize,
         duties: &[LaneDuty],
@@ -702,6 +734,23 @@ impl ArmKernel {
         let pd = ml.position(&t2);
         let vd = ml.velocity(&t2, sw);
         ((pd.0 - p0.0, pd.1 - p0.1), (vd.0 - v0.0, vd.1 - v0.1))
+    }
+}
+
+/// A block's arguments, for [`dispatch`].
+struct ArmBlock<'a, O> {
+    kernel: &'a ArmKernel,
+    run: usize,
+    duties: &'a [LaneDuty],
+    observe: O,
+}
+
+impl<O: FnMut(usize, &[L; 4], &M)> Job for ArmBlock<'_, O> {
+    type Out = [LaneResult; WIDTH];
+    #[inline(always)]
+    fn run(self) -> Self::Out {
+        self.kernel
+            .block_body::<O>(self.run, self.duties, self.observe)
     }
 }
 
