@@ -22,8 +22,8 @@ pub struct Args {
     pub quick: bool,
     /// Retrain the policies the experiments use (the 1-DOF and 2-DOF networks and the
     /// specialised 1600 N/m one, from `configs/<name>.toml`) instead of loading the shipped
-    /// weights, and run every experiment with the new ones. Adds about 2.5 minutes on 2 cores
-    /// (the default release build); with `--quick`, each training is cut to 2 generations of
+    /// weights, and run every experiment with the new ones. Adds about a minute on 2 cores
+    /// with AVX-512 (2.5 minutes without); with `--quick`, each training is cut to 2 generations of
     /// 10 (a check of the pipeline, not a usable policy). The new weights, logs and the copies
     /// of the scenarios that use them are kept in `DIR/retrained/`.
     #[arg(long)]
