@@ -8,22 +8,8 @@ use std::process::Command;
 fn quick_report_is_complete_and_self_contained() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("report");
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let o = Command::new(env!("CARGO_BIN_EXE_impadm"))
-        .args(["reproduce", "--quick", "-q", "--out"])
-        .arg(&out)
-        .arg("--data")
-        .arg(&data)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "reproduce failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let report = quick_report(&out, &[]);
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let sections = report["sections"].as_array().unwrap();
     let ids: Vec<&str> = sections.iter().map(|s| s["id"].as_str().unwrap()).collect();
     for want in [

@@ -39,6 +39,7 @@ pub mod policy;
 pub mod profile;
 pub mod reference;
 pub mod sensor;
+pub mod setup;
 pub mod sim;
 pub mod stability;
 pub mod target;

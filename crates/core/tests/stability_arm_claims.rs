@@ -13,7 +13,7 @@
 #![allow(clippy::float_cmp)] // grid keys (delay, duty) are the exact values given, compared as such
 
 use impadm::arm::ArmSetup;
-use impadm::stability::{ArmGridRow, Duties, arm_max_stable_duty, arm_rho_grid, arm_setup_at};
+use impadm::stability::{ArmGridRow, Duties, arm_max_stable_duty, arm_rho_grid, setup_at};
 use std::sync::OnceLock;
 
 const PERIODS: [f64; 4] = [0.005, 0.01, 0.02, 0.04];
@@ -124,7 +124,7 @@ fn claim_arm_instabilities_appear_in_stiff_environments_with_n_close_to_one() {
     let kes = stiffnesses(1000.0, 20);
     let mut report = Vec::new();
     for (i, d) in DELAYS.into_iter().enumerate() {
-        let s = arm_setup_at(&base(), 0.02, d, 1000.0).unwrap();
+        let s = setup_at(&base(), 0.02, d, 1000.0).unwrap();
         let rows = arm_rho_grid(&s, &kes, Duties::Grid, &[0.02], &[d]).unwrap();
         // At each stiffness the unstable duties are an upper interval [n*, 1].
         for c in rows.chunks(21) {

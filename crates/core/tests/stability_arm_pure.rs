@@ -26,7 +26,7 @@
 
 use impadm::arm::{ArmParams, ArmSetup, JointFriction};
 use impadm::stability::{
-    LinearisationOptions, arm_period_map, arm_period_map_with, arm_setup_at, eigenvalues,
+    LinearisationOptions, arm_period_map, arm_period_map_with, eigenvalues, setup_at,
     spectral_radius,
 };
 use nalgebra::{Complex, DMatrix, Matrix2, Vector2};
@@ -46,7 +46,7 @@ fn setup(ke: f64, period: f64, delay: f64, cv: f64, exact_model: bool) -> ArmSet
         s.arm.gravity = 0.0;
         s.model = s.arm.scaled(0.8, 0.9, 0.8);
     }
-    arm_setup_at(&s, period, delay, ke).unwrap()
+    setup_at(&s, period, delay, ke).unwrap()
 }
 
 /// `M(q)` of eq 3.2.

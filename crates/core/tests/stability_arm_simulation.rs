@@ -22,8 +22,8 @@ use impadm::policy::FixedDuty;
 use impadm::profile::CommandProfile;
 use impadm::sim::Simulation;
 use impadm::stability::{
-    Duties, LinearisationOptions, arm_linear_setup, arm_period_map, arm_period_map_with,
-    arm_rho_grid, arm_setup_at, read_state, write_state,
+    Duties, LinearisationOptions, arm_period_map, arm_period_map_with, arm_rho_grid, linear_setup,
+    read_state, setup_at, write_state,
 };
 use nalgebra::Vector4;
 use std::f64::consts::PI;
@@ -55,7 +55,7 @@ fn rho_above_one_faults_and_below_one_settles_in_long_runs() {
             if !diverges && r.rho >= 0.97 {
                 continue;
             }
-            let mut s = arm_setup_at(&base(cv), r.period, r.delay, r.stiffness).unwrap();
+            let mut s = setup_at(&base(cv), r.period, r.delay, r.stiffness).unwrap();
             s.sim.samples = 8_000;
             let plant = s.plant();
             let wall = plant.wall();
@@ -126,7 +126,7 @@ fn boundary_deviation(s: &ArmSetup, duty: f64, periods: usize, kick: f64) -> (f6
     };
     let m = arm_period_map_with(s, duty, &opts).unwrap();
     assert!(m.fixed_point.converged, "{:?}", m.fixed_point);
-    let mut lin = arm_linear_setup(s).unwrap();
+    let mut lin = linear_setup(s).unwrap();
     let p = lin.sim.timing.period_samples as usize;
     lin.sim.samples = periods * p;
     let plant = lin.plant();
@@ -187,7 +187,7 @@ fn deviation_decays_or_grows_at_rho_per_period() {
     let mut report = Vec::new();
     let mut ok = true;
     for (cv, ke, period, delay, duty) in cases {
-        let s = arm_setup_at(&base(cv), period, delay, ke).unwrap();
+        let s = setup_at(&base(cv), period, delay, ke).unwrap();
         let rho = arm_period_map(&s, duty).unwrap().spectral_radius();
         // Decay from 3e-5 of the scales to below 1e-12 m, or growth from 1e-13 to 1e-4 m.
         let (kick, decades) = if rho < 1.0 { (3e-5, 8.5) } else { (1e-13, 9.5) };
@@ -231,13 +231,13 @@ fn linearised_map_predicts_long_runs_near_the_steady_state() {
         (0.0, 3200.0, 0.005, 3e-3, 0.4),
         (0.0, 8000.0, 0.02, 2e-3, 1.0),
     ] {
-        let s = arm_setup_at(&base(cv), period, delay, ke).unwrap();
+        let s = setup_at(&base(cv), period, delay, ke).unwrap();
         let opts = LinearisationOptions {
             tolerance: 1e-14,
             ..LinearisationOptions::DEFAULT
         };
         let m = arm_period_map_with(&s, duty, &opts).unwrap();
-        let mut lin = arm_linear_setup(&s).unwrap();
+        let mut lin = linear_setup(&s).unwrap();
         let p = lin.sim.timing.period_samples as usize;
         let periods = 100;
         lin.sim.samples = periods * p;

@@ -6,6 +6,8 @@ mod report;
 
 use crate::output::Staging;
 use anyhow::{Context, Result, bail};
+use impadm_scenario::PlantKind;
+use impadm_scenario::weights::WeightsFile;
 use indicatif::{ProgressBar, ProgressStyle};
 use report::{Report, Section, Table};
 use std::path::{Path, PathBuf};
@@ -117,7 +119,11 @@ fn utc_now() -> String {
 
 /// The shipped weights folders the experiments' scenarios load, each trained by
 /// `configs/<name>.toml`.
-const TRAINED: [&str; 3] = ["mass_budget", "mass_specialised_1600", "arm_table_5_4"];
+const TRAINED: [(&str, PlantKind); 3] = [
+    ("mass_budget", PlantKind::Mass),
+    ("mass_specialised_1600", PlantKind::Mass),
+    ("arm_table_5_4", PlantKind::Arm),
+];
 
 /// Copies the folder `from` into `to` (created), recursively.
 fn copy_dir(from: &Path, to: &Path) -> Result<()> {
@@ -147,7 +153,7 @@ fn retrain(data: &Path, root: &Path, quick: bool, quiet: bool) -> Result<(PathBu
         copy_dir(&data.join(sub), &view.join(sub))?;
     }
     let mut lines = Vec::new();
-    for name in TRAINED {
+    for (name, plant) in TRAINED {
         let mut config = data.join("configs").join(format!("{name}.toml"));
         if quick {
             let text = std::fs::read_to_string(&config)
@@ -184,16 +190,14 @@ fn retrain(data: &Path, root: &Path, quick: bool, quiet: bool) -> Result<(PathBu
         let path = out.join("weights.json");
         let text = std::fs::read_to_string(&path)
             .with_context(|| format!("cannot read {}", path.display()))?;
-        let file: serde_json::Value = serde_json::from_str(&text)
-            .with_context(|| format!("{}: not valid JSON", path.display()))?;
-        let p = &file["provenance"];
+        let (file, _) = WeightsFile::parse(&text, plant)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let p = &file.provenance;
         lines.push(format!(
             "{name}: F = {} m² s after {} evaluations, {:.0} s",
-            p["fitness"]
-                .as_f64()
-                .map_or("?".into(), |f| format!("{f:.4e}")),
-            p["evaluations"].as_u64().unwrap_or(0),
-            p["wall_time_s"].as_f64().unwrap_or(0.0)
+            p.fitness.map_or("?".into(), |f| format!("{f:.4e}")),
+            p.evaluations.unwrap_or(0),
+            p.wall_time_s.unwrap_or(0.0)
         ));
     }
     Ok((view, lines.join("; ")))

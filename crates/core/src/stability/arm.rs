@@ -28,17 +28,15 @@
 //! the map works in the subspace where each force sample is along the wall's normal, which
 //! holds its whole image ([`ArmCoordinates`]).
 
-use super::grid::{Duties, for_each_point};
+use super::grid::{Duties, for_each_point, setup_at};
 use super::linearise::{FixedPoint, LinearisationOptions, central_jacobian, fixed_point};
-use super::period::{PeriodMap, boundary_layout, run_period};
+use super::period::{PeriodMap, boundary_layout, linear_setup, run_period};
 use super::state::{StateLayout, VectorState, labels, read_state};
 use crate::arm::{ArmAdmittance, ArmSetup};
 use crate::control::Hybrid;
 use crate::error::ParamError;
 use crate::policy::{FixedDuty, quantize};
-use crate::profile::{CommandProfile, Stiffness};
 use crate::sim::Simulation;
-use crate::timing::Timing;
 use nalgebra::Vector2;
 
 impl VectorState for ArmAdmittance {
@@ -58,46 +56,6 @@ impl VectorState for ArmAdmittance {
             _ => self.p_dot[1] = v,
         }
     }
-}
-
-/// The system the analysis sees in `setup`: the same arm, model, gains, clocks and delay, with
-/// joint Coulomb friction `τ_c = 0`, force noise `σ = 0`, the command held at the contact point
-/// (`x_0 ≡ 0`) and a run of exactly one period with no divergence bound. Viscous joint friction
-/// is linear and kept. Errors if `setup` is invalid or its stiffness is not constant.
-pub fn arm_linear_setup(setup: &ArmSetup) -> Result<ArmSetup, ParamError> {
-    setup.validate()?;
-    if setup.stiffness.constant().is_none() {
-        return Err(ParamError::new(
-            "environment.stiffness",
-            setup.stiffness.max(),
-            "must be constant for the stability analysis",
-        ));
-    }
-    let mut s = setup.clone();
-    s.friction.coulomb = 0.0;
-    s.sim.sensor.noise = 0.0;
-    s.command = CommandProfile::step(0.0);
-    s.sim.samples = s.sim.timing.period_samples as usize;
-    s.sim.divergence_bound = f64::MAX;
-    Ok(s)
-}
-
-/// `setup` with switching period `period`, force delay `delay` and constant stiffness `ke`.
-pub fn arm_setup_at(
-    setup: &ArmSetup,
-    period: f64,
-    delay: f64,
-    ke: f64,
-) -> Result<ArmSetup, ParamError> {
-    let t = setup.sim.timing;
-    let mut s = setup.clone();
-    s.sim.timing = Timing::new(t.sample_period, t.substeps, period)?;
-    s.sim.sensor.delay = delay;
-    s.stiffness = Stiffness::Constant(ke);
-    let min_samples = (delay / t.sample_period).ceil() as usize + 1;
-    s.sim.samples = s.sim.samples.max(min_samples);
-    s.validate()?;
-    Ok(s)
 }
 
 /// The coordinates of the arm's period map: the simulator's state vector ([`StateLayout`]),
@@ -265,7 +223,7 @@ pub fn arm_period_map_with(
             "must lie in [0, 1]",
         ));
     }
-    let lin = arm_linear_setup(setup)?;
+    let lin = linear_setup(setup)?;
     let timing = lin.sim.timing;
     let period = timing.period_samples;
     let adm = quantize(duty, period);
@@ -385,7 +343,7 @@ pub fn arm_rho_grid_observed(
         periods,
         delays,
         |period, delay, ke| {
-            let s = arm_setup_at(setup, period, delay, ke)?;
+            let s = setup_at(setup, period, delay, ke)?;
             let p = s.sim.timing.period_samples;
             Ok((s, p))
         },

@@ -8,6 +8,7 @@ use super::period::period_map;
 use crate::error::ParamError;
 use crate::mass::MassSetup;
 use crate::profile::Stiffness;
+use crate::setup::Setup;
 use crate::timing::Timing;
 use rayon::prelude::*;
 
@@ -44,21 +45,18 @@ impl GridRow {
     }
 }
 
-/// `setup` with switching period `period`, force delay `delay` and constant stiffness `ke`.
-pub fn setup_at(
-    setup: &MassSetup,
-    period: f64,
-    delay: f64,
-    ke: f64,
-) -> Result<MassSetup, ParamError> {
-    let t = setup.sim.timing;
+/// `setup` (either plant) with switching period `period`, force delay `delay` and constant
+/// stiffness `ke`.
+pub fn setup_at<S: Setup>(setup: &S, period: f64, delay: f64, ke: f64) -> Result<S, ParamError> {
     let mut s = setup.clone();
-    s.sim.timing = Timing::new(t.sample_period, t.substeps, period)?;
-    s.sim.sensor.delay = delay;
-    s.stiffness = Stiffness::Constant(ke);
+    let sim = s.sim_mut();
+    let t = sim.timing;
+    sim.timing = Timing::new(t.sample_period, t.substeps, period)?;
+    sim.sensor.delay = delay;
     // The analysis runs one period; the setup's own duration only has to hold the delay.
     let min_samples = (delay / t.sample_period).ceil() as usize + 1;
-    s.sim.samples = s.sim.samples.max(min_samples);
+    sim.samples = sim.samples.max(min_samples);
+    *s.stiffness_mut() = Stiffness::Constant(ke);
     s.validate()?;
     Ok(s)
 }

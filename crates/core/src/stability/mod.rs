@@ -66,8 +66,8 @@ mod period;
 mod state;
 
 pub use arm::{
-    ArmCoordinates, ArmGridRow, ArmPeriodMap, arm_linear_setup, arm_max_stable_duty,
-    arm_period_map, arm_period_map_with, arm_rho_grid, arm_rho_grid_observed, arm_setup_at,
+    ArmCoordinates, ArmGridRow, ArmPeriodMap, arm_max_stable_duty, arm_period_map,
+    arm_period_map_with, arm_rho_grid, arm_rho_grid_observed,
 };
 pub use continuous::{
     admittance_matrix, continuous_model_map, continuous_model_radius, impedance_matrix,

@@ -9,6 +9,7 @@ use crate::mass::{MassLaws, MassSetup};
 use crate::plant::Plant;
 use crate::policy::{DutyPolicy, FixedDuty, quantize};
 use crate::profile::CommandProfile;
+use crate::setup::Setup;
 use crate::sim::{SimConfig, Simulation, Task};
 use nalgebra::{Complex, DMatrix};
 
@@ -47,21 +48,22 @@ impl PeriodMap {
 /// friction `F_c = 0`, force noise `σ = 0`, command `x_0 ≡ 0` (so the map is linear, not
 /// affine) — and a run of exactly one period with no divergence bound. Viscous friction `c_v`
 /// is kept: it is linear. Errors if `setup` is invalid or its stiffness is not constant.
-pub fn linear_setup(setup: &MassSetup) -> Result<MassSetup, ParamError> {
+pub fn linear_setup<S: Setup>(setup: &S) -> Result<S, ParamError> {
     setup.validate()?;
-    if setup.stiffness.constant().is_none() {
+    if setup.stiffness().constant().is_none() {
         return Err(ParamError::new(
             "environment.stiffness",
-            setup.stiffness.max(),
+            setup.stiffness().max(),
             "must be constant for the stability analysis",
         ));
     }
     let mut s = setup.clone();
-    s.plant.coulomb = 0.0;
-    s.sim.sensor.noise = 0.0;
-    s.command = CommandProfile::step(0.0);
-    s.sim.samples = s.sim.timing.period_samples as usize;
-    s.sim.divergence_bound = f64::MAX;
+    s.remove_coulomb_friction();
+    *s.command_mut() = CommandProfile::step(0.0);
+    let sim = s.sim_mut();
+    sim.sensor.noise = 0.0;
+    sim.samples = sim.timing.period_samples as usize;
+    sim.divergence_bound = f64::MAX;
     Ok(s)
 }
 

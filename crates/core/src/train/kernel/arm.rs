@@ -21,6 +21,7 @@ use crate::arm::{ArmDynamics, ArmSetup, SINGULAR_DET, Trig};
 use crate::integrate::Zoh2;
 use crate::policy::quantize;
 use crate::reference::Reference;
+use crate::setup::differs_only_in_environment;
 use crate::train::lanes::{Lanes, Mask, and, any, not};
 use crate::train::simd::{Job, SimdPath, dispatch};
 use nalgebra::Vector2;
@@ -369,13 +370,8 @@ impl ArmKernel {
         let runs = setups
             .iter()
             .map(|s| {
-                let mut shared = s.clone();
-                shared.stiffness = first.stiffness.clone();
-                shared.command = first.command.clone();
-                shared.sim.seed = sim.seed;
-                shared.sim.stream = sim.stream;
                 assert!(
-                    &shared == first,
+                    differs_only_in_environment(s, first),
                     "the runs of a batch share all but stiffness, command and noise stream"
                 );
                 Run::new(s)
