@@ -67,9 +67,11 @@ impl Candidate {
 pub struct Evaluation {
     /// `F = max_d R_d` (m² s).
     pub fitness: f64,
-    /// `R_d = Σ_i J_{i,d}` per step `d` (eq 5.6–5.7): `[R_fwd, R_bwd]` for the thesis's set.
+    /// `R_d = Σ_i J_{i,d}` per step `d` (eq 5.6–5.7): `[R_fwd, R_bwd]` for the thesis's set;
+    /// with several noise draws, the mean over the draws of that sum; with a cost scale, of the
+    /// scaled costs.
     pub rewards: Vec<f64>,
-    /// `J` of each run in run order (the penalty for runs that did not finish).
+    /// `J` of each run in run order (the penalty for runs that did not finish), unscaled.
     pub costs: Vec<f64>,
     /// Whether each run finished (did not diverge or fail).
     pub finished: Vec<bool>,
@@ -86,8 +88,20 @@ impl Evaluation {
         let costs: Vec<f64> = costs.iter().map(|c| c.unwrap_or(set.penalty)).collect();
         let s = set.steps.len();
         let mut rewards = vec![0.0; s];
-        for (j, c) in costs.iter().enumerate() {
-            rewards[j % s] += c;
+        if set.cost_scale.is_empty() {
+            for (j, c) in costs.iter().enumerate() {
+                rewards[j % s] += c;
+            }
+        } else {
+            for (j, c) in costs.iter().enumerate() {
+                rewards[j % s] += c * set.scale(j);
+            }
+        }
+        if set.draws > 1 {
+            let d = set.draws as f64;
+            for r in &mut rewards {
+                *r /= d;
+            }
         }
         let fitness = rewards.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         Self {

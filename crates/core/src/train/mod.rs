@@ -2,6 +2,8 @@
 //!
 //! * [`set`] — the training set: a plant, the stiffnesses and steps, one noise stream per run.
 //! * [`fitness`] — `F = max(R_fwd, R_bwd)` (eq 5.6–5.8) with the scalar simulator, the reference.
+//! * [`heldout`] — out-of-sample evaluation: fresh noise seeds, any stiffnesses, the policy
+//!   against every fixed duty with medians, spreads and win counts.
 //! * [`kernel`] — the same fitness for many candidates at once, in structure-of-arrays lanes
 //!   spread over the cores.
 //! * [`lanes`] — the lane type the kernels are written in.
@@ -11,6 +13,7 @@
 //! Everything here is pure: no files, no printing; optimisers report through observers.
 
 pub mod fitness;
+pub mod heldout;
 pub mod kernel;
 pub mod lanes;
 pub mod optim;
@@ -18,6 +21,7 @@ pub mod set;
 pub mod simd;
 
 pub use fitness::{Candidate, Evaluation, evaluate_reference, simulate_set};
+pub use heldout::{HeldOut, HeldOutResult, Spread, StiffnessResult, Wins};
 pub use kernel::BatchFitness;
 pub use set::{PlantTemplate, RunSpec, TrainingSet};
 pub use simd::SimdPath;

@@ -1,9 +1,14 @@
 //! The training set (thesis §5.2.1–5.2.3, §5.4; SPEC §8): a plant template, the stiffnesses and
 //! the command steps, each pair one run with its own fixed noise stream.
 //!
-//! Run `j = i·S + d` is stiffness `i` with step `d` (of `S` steps); its force noise is
-//! `ChaCha8Rng::seed_from_u64(noise_seed)` on stream `j`, so the fitness is a deterministic
-//! function of the policy, the same on every thread count and in every optimiser.
+//! Run `j = r·K·S + i·S + d` is noise draw `r` (of `D` draws) of stiffness `i` (of `K`) with
+//! step `d` (of `S` steps); its force noise is `ChaCha8Rng::seed_from_u64(noise_seed)` on stream
+//! `j`, so the fitness is a deterministic function of the policy, the same on every thread count
+//! and in every optimiser. With the thesis's single draw (`D = 1`) run `j = i·S + d`.
+//!
+//! Several draws make the fitness an average over independent noise realisations of every
+//! (stiffness, step) pair, so a policy cannot be fitted to one fixed noise sequence; the held-out
+//! evaluation ([`super::heldout`]) then uses noise seeds no training run used.
 
 use crate::arm::ArmSetup;
 use crate::error::{ParamError, finite, positive};
@@ -63,6 +68,8 @@ pub struct RunSpec {
     pub stiffness_index: usize,
     /// Index of the step.
     pub step_index: usize,
+    /// Index of the noise draw.
+    pub draw: usize,
     /// `k_e` (N/m).
     pub stiffness: f64,
     /// The step's height (m).
@@ -80,6 +87,13 @@ pub struct TrainingSet {
     pub steps: Vec<f64>,
     /// Seed of every run's noise generator.
     pub noise_seed: u64,
+    /// Independent noise draws of every (stiffness, step) pair (`>= 1`; the thesis: 1). Each
+    /// reward `R_d` is the mean over the draws of the summed costs.
+    pub draws: usize,
+    /// A factor on the cost of every (stiffness, step) pair, indexed `i·S + d`; empty: 1 (the
+    /// thesis). [`Self::normalised`] sets it to the reciprocal of the best fixed duty's cost,
+    /// so every stiffness weighs the same in `F`.
+    pub cost_scale: Vec<f64>,
     /// The cost given to a run that diverged or failed (m² s): finite, so the fitness never is
     /// NaN or infinite.
     pub penalty: f64,
@@ -106,6 +120,8 @@ impl TrainingSet {
             stiffness: Self::thesis_stiffnesses(),
             steps: vec![0.5, -0.5],
             noise_seed: Self::NOISE_SEED,
+            draws: 1,
+            cost_scale: Vec::new(),
             penalty: Self::PENALTY,
         }
     }
@@ -120,24 +136,37 @@ impl TrainingSet {
         Self::thesis(PlantTemplate::Arm(ArmSetup::nominal(10.0)))
     }
 
-    /// Number of runs, stiffnesses × steps.
+    /// Number of runs, draws × stiffnesses × steps.
     pub fn runs(&self) -> usize {
-        self.stiffness.len() * self.steps.len()
+        self.stiffness.len() * self.steps.len() * self.draws
     }
 
-    /// Run `index` (`i·S + d`).
+    /// Run `index` (`r·K·S + i·S + d`).
     ///
     /// # Panics
     /// If `index >= self.runs()`.
     pub fn run(&self, index: usize) -> RunSpec {
         let s = self.steps.len();
+        let per_draw = self.stiffness.len() * s;
         assert!(index < self.runs(), "run {index} of {}", self.runs());
+        let within = index % per_draw;
         RunSpec {
             index,
-            stiffness_index: index / s,
-            step_index: index % s,
-            stiffness: self.stiffness[index / s],
-            step: self.steps[index % s],
+            stiffness_index: within / s,
+            step_index: within % s,
+            draw: index / per_draw,
+            stiffness: self.stiffness[within / s],
+            step: self.steps[within % s],
+        }
+    }
+
+    /// The cost factor of run `index` (1 without [`Self::cost_scale`]).
+    #[inline]
+    pub fn scale(&self, index: usize) -> f64 {
+        if self.cost_scale.is_empty() {
+            1.0
+        } else {
+            self.cost_scale[index % self.cost_scale.len()]
         }
     }
 
@@ -191,6 +220,27 @@ impl TrainingSet {
         if self.steps.is_empty() {
             return Err(ParamError::new("steps", 0.0, "needs at least one value"));
         }
+        if self.draws == 0 {
+            return Err(ParamError::new("draws", 0.0, "needs at least one draw"));
+        }
+        if self.draws > 1000 {
+            return Err(ParamError::new(
+                "draws",
+                self.draws as f64,
+                "at most 1000 draws per pair",
+            ));
+        }
+        let pairs = self.stiffness.len() * self.steps.len();
+        if !self.cost_scale.is_empty() && self.cost_scale.len() != pairs {
+            return Err(ParamError::new(
+                "cost_scale",
+                self.cost_scale.len() as f64,
+                format!("needs one factor per (stiffness, step) pair: {pairs}"),
+            ));
+        }
+        for (i, c) in self.cost_scale.iter().enumerate() {
+            positive(&format!("cost_scale[{i}]"), *c)?;
+        }
         for (i, k) in self.stiffness.iter().enumerate() {
             crate::error::non_negative(&format!("stiffness[{i}]"), *k)?;
         }
@@ -228,5 +278,25 @@ mod tests {
         assert!(set.arm_setup(&r).is_none());
         set.validate().unwrap();
         assert_eq!(TrainingSet::thesis_arm().plant.parameter_count(), 31);
+    }
+
+    #[test]
+    fn draws_repeat_every_pair_on_fresh_streams() {
+        let mut set = TrainingSet::thesis_mass();
+        set.draws = 3;
+        assert_eq!(set.runs(), 102);
+        // Draw 0 is the single-draw set, run for run.
+        let one = TrainingSet::thesis_mass();
+        for j in 0..34 {
+            assert_eq!(set.run(j), one.run(j));
+        }
+        let r = set.run(34 * 2 + 5);
+        assert_eq!(
+            (r.draw, r.stiffness_index, r.step_index, r.stiffness, r.step),
+            (2, 2, 1, 410.0, -0.5)
+        );
+        assert_eq!(set.mass_setup(&r).unwrap().sim.stream, 73);
+        set.draws = 0;
+        assert_eq!(set.validate().unwrap_err().field, "draws");
     }
 }

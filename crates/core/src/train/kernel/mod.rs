@@ -177,7 +177,8 @@ impl BatchFitness {
     /// whose every run failed.
     pub fn fitness(&self, params: &[Vec<f64>]) -> Vec<f64> {
         let inputs = self.set.plant.inputs();
-        let worst = self.set.penalty * self.set.stiffness.len() as f64;
+        let max_scale = self.set.cost_scale.iter().copied().fold(1.0_f64, f64::max);
+        let worst = self.set.penalty * max_scale * self.set.stiffness.len() as f64;
         let valid: Vec<Option<Candidate>> = params
             .iter()
             .map(|p| {

@@ -238,6 +238,40 @@ impl Trainer {
         best
     }
 
+    /// Up to `k` candidates for a final selection (e.g. on a validation set), best training
+    /// fitness first, each distinct: the best of every finished stage, then the running
+    /// stage's population by rank (GA), or its best and its mean (CMA-ES).
+    pub fn finalists(&self, k: usize) -> Vec<(Vec<f64>, f64)> {
+        let mut all: Vec<(Vec<f64>, f64)> = Vec::new();
+        match &self.current {
+            Stage::Ga(g) => {
+                for i in super::ranking(&g.scores) {
+                    all.push((g.population[i].clone(), g.scores[i]));
+                }
+            }
+            Stage::Cmaes(c) => {
+                if let Some(b) = &c.best {
+                    all.push(b.clone());
+                }
+                all.push((c.mean.clone(), f64::INFINITY));
+            }
+        }
+        for s in &self.done {
+            all.push((s.best.clone(), s.fitness));
+        }
+        all.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let mut out: Vec<(Vec<f64>, f64)> = Vec::new();
+        for c in all {
+            if out.len() == k {
+                break;
+            }
+            if !out.iter().any(|o| o.0 == c.0) {
+                out.push(c);
+            }
+        }
+        out
+    }
+
     /// Runs one generation; when a stage stops and a refinement follows, the next call begins it.
     ///
     /// # Panics
