@@ -2,7 +2,9 @@
 //! training set, with the scalar simulator (the reference implementation).
 
 use anyhow::{Context, Result, anyhow, bail};
-use impadm::train::{Candidate, Evaluation, TrainingSet, evaluate_reference};
+use impadm::train::{
+    Candidate, Evaluation, HeldOut, HeldOutResult, Spread, TrainingSet, evaluate_reference,
+};
 use impadm_scenario::PlantKind;
 use impadm_scenario::train::load_train_str;
 use impadm_scenario::weights::{WeightsFile, parse_map_csv};
@@ -33,6 +35,14 @@ pub struct Args {
     /// Replace the set's stiffnesses (N/m), e.g. `--stiffness 700,1500,2100,5000`.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub stiffness: Option<Vec<f64>>,
+    /// Out-of-sample evaluation: run the policy and every fixed n = 0, 0.05, …, 1 on these noise
+    /// seeds (common random numbers: every controller meets the same noise), and report per
+    /// stiffness the median and spread of J, the best fixed n, the policy's median over the best
+    /// fixed n's, and in how many runs the policy beats impedance, admittance, both and the best
+    /// fixed n. A range `A..B` (inclusive) or a list; pick seeds no training used (the shipped
+    /// trainings use noise seed 1, their validation seeds 101 to 110).
+    #[arg(long, value_name = "SEEDS", value_parser = parse_seeds)]
+    pub seeds: Option<Seeds>,
     /// The plant when neither the policy nor the configuration names one [default: mass].
     #[arg(long, value_enum)]
     pub plant: Option<PlantArg>,
@@ -104,6 +114,9 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         }
         None => None,
     };
+    if args.seeds.is_some() && matches!(named, Named::Sweep) {
+        bail!("--seeds compares a policy with every fixed n already; drop --sweep");
+    }
     let plant = weights
         .as_ref()
         .map(|w| w.plant)
@@ -149,6 +162,9 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         Named::Duty(n) => (format!("duty_{n}"), Candidate::Fixed(n)),
         Named::Sweep => return sweep(args, &set),
     };
+    if let Some(seeds) = &args.seeds {
+        return heldout(args, &name, set, seeds.0.clone(), &candidate);
+    }
     let eval = evaluate_reference(&set, &candidate).map_err(|e| anyhow!("{e}"))?;
     let report = report_json(&name, &set, &eval);
     let out = args
@@ -170,9 +186,21 @@ fn plant_name(p: PlantKind) -> &'static str {
     }
 }
 
+/// The policy's name: the file's stem, or its folder's name for a `weights.json` (so two
+/// trainings' weights do not overwrite each other's results).
 fn stem(p: &Path) -> String {
-    p.file_stem()
-        .map_or_else(|| "policy".into(), |s| s.to_string_lossy().into_owned())
+    let s = p
+        .file_stem()
+        .map_or_else(|| "policy".into(), |s| s.to_string_lossy().into_owned());
+    if s == "weights"
+        && let Some(dir) = p
+            .parent()
+            .and_then(Path::file_name)
+            .map(|d| d.to_string_lossy().into_owned())
+    {
+        return dir;
+    }
+    s
 }
 
 fn read_weights(p: &Path) -> Result<WeightsFile> {
@@ -315,4 +343,152 @@ fn sweep(args: &Args, set: &TrainingSet) -> Result<()> {
         println!("wrote {} and {}", out.display(), csv_path.display());
     }
     Ok(())
+}
+
+/// The noise seeds of `--seeds`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Seeds(pub Vec<u64>);
+
+/// `--seeds`: `A..B` (inclusive) or a comma-separated list.
+pub fn parse_seeds(v: &str) -> Result<Seeds, String> {
+    let num = |t: &str| {
+        t.trim()
+            .parse::<u64>()
+            .map_err(|_| format!("--seeds {v}: {t:?} is not a seed (a whole number >= 0)"))
+    };
+    let seeds: Vec<u64> = if let Some((a, b)) = v.split_once("..") {
+        let (a, b) = (num(a)?, num(b)?);
+        if b < a {
+            return Err(format!("--seeds {v}: the range ends before it starts"));
+        }
+        if b - a >= 1000 {
+            return Err(format!("--seeds {v}: at most 1000 seeds"));
+        }
+        (a..=b).collect()
+    } else {
+        v.split(',').map(num).collect::<Result<_, _>>()?
+    };
+    if seeds.is_empty() {
+        return Err(format!("--seeds {v}: no seed"));
+    }
+    Ok(Seeds(seeds))
+}
+
+/// `--seeds`: the out-of-sample protocol of `impadm::train::heldout`.
+fn heldout(
+    args: &Args,
+    name: &str,
+    set: TrainingSet,
+    seeds: Vec<u64>,
+    candidate: &Candidate,
+) -> Result<()> {
+    let protocol = HeldOut::new(set, seeds);
+    let result = protocol
+        .evaluate(candidate)
+        .map_err(|e| anyhow!("held-out evaluation: {e}"))?;
+    let report = heldout_json(name, &protocol, &result);
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results/evaluate").join(format!("{name}.heldout.json")));
+    write(&out, &(serde_json::to_string_pretty(&report)? + "\n"))?;
+    if !args.quiet {
+        print!("{}", heldout_table(name, &protocol, &result));
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// The held-out result as JSON: per stiffness the spreads, the best fixed n, the ratio and the
+/// win counts.
+pub fn heldout_json(name: &str, protocol: &HeldOut, r: &HeldOutResult) -> Value {
+    let spread = |s: &Spread| json!({"min": s.min, "q1": s.q1, "median": s.median, "q3": s.q3, "max": s.max});
+    let wins = |w: &impadm::train::Wins| json!({"won": w.won, "of": w.of});
+    let rows: Vec<Value> = r
+        .per_stiffness
+        .iter()
+        .map(|s| {
+            let n0 = r.duties.iter().position(|n| *n == 0.0).expect("n = 0");
+            let n1 = r
+                .duties
+                .iter()
+                .position(|n| (n - 1.0).abs() < 1e-12)
+                .expect("n = 1");
+            json!({
+                "stiffness": s.stiffness,
+                "policy": spread(&s.policy),
+                "policy_failed_runs": s.policy_failures,
+                "best_fixed_duty": r.duties[s.best_fixed],
+                "best_fixed": spread(&s.fixed[s.best_fixed]),
+                "impedance": spread(&s.fixed[n0]),
+                "admittance": spread(&s.fixed[n1]),
+                "ratio_to_best_fixed": s.ratio_to_best_fixed,
+                "wins": {
+                    "vs_impedance": wins(&s.vs_impedance),
+                    "vs_admittance": wins(&s.vs_admittance),
+                    "vs_both_pure": wins(&s.vs_both),
+                    "vs_best_fixed": wins(&s.vs_best_fixed),
+                },
+                "policy_runs": s.policy_runs,
+            })
+        })
+        .collect();
+    json!({
+        "impadm_version": env!("CARGO_PKG_VERSION"),
+        "policy": name,
+        "protocol": {
+            "training_set": crate::train::training_set_json(&protocol.set),
+            "seeds": r.seeds,
+            "duties": r.duties,
+            "cost": "J summed over the steps, per seed; wins counted per run (seed x step)",
+        },
+        "worst_win_fraction_vs_both_pure": r.worst_win_fraction(),
+        "worst_ratio_to_best_fixed": r.worst_ratio(),
+        "per_stiffness": rows,
+    })
+}
+
+/// The held-out result as a text table.
+pub fn heldout_table(name: &str, protocol: &HeldOut, r: &HeldOutResult) -> String {
+    let mut t = format!(
+        "{name} on the {} plant, {} noise seeds ({}..), {} steps per seed; J summed over the steps\n",
+        protocol.set.plant.name(),
+        r.seeds.len(),
+        r.seeds[0],
+        r.steps.len()
+    );
+    t.push_str(&format!(
+        "  {:>9} {:>10} {:>21} {:>6} {:>10} {:>6} {:>9} {:>9} {:>9}\n",
+        "k_e (N/m)",
+        "median J",
+        "q1 .. q3",
+        "best n",
+        "its J",
+        "ratio",
+        "> imp",
+        "> adm",
+        "> best n"
+    ));
+    for s in &r.per_stiffness {
+        let f = |w: &impadm::train::Wins| format!("{}/{}", w.won, w.of);
+        t.push_str(&format!(
+            "  {:>9} {:>10.3e} {:>10.3e}..{:<10.3e} {:>6.2} {:>10.3e} {:>6.2} {:>9} {:>9} {:>9}\n",
+            s.stiffness,
+            s.policy.median,
+            s.policy.q1,
+            s.policy.q3,
+            r.duties[s.best_fixed],
+            s.fixed[s.best_fixed].median,
+            s.ratio_to_best_fixed,
+            f(&s.vs_impedance),
+            f(&s.vs_admittance),
+            f(&s.vs_best_fixed),
+        ));
+    }
+    t.push_str(&format!(
+        "  worst: beats both pure controllers in {:.0} % of runs; median J {:.2}x the best fixed n\n",
+        100.0 * r.worst_win_fraction(),
+        r.worst_ratio()
+    ));
+    t
 }

@@ -432,9 +432,41 @@ fn finish(
     wall: f64,
     quiet: bool,
 ) -> Result<()> {
-    let (best, _) = trainer
+    let (mut best, _) = trainer
         .best()
         .ok_or_else(|| anyhow!("the training has no best point"))?;
+    let mut validation_json = None;
+    if let Some(v) = &config.validation {
+        let finalists = trainer.finalists(v.finalists);
+        let vfit = BatchFitness::new(v.set.clone()).map_err(|e| anyhow!("validation set: {e}"))?;
+        let points: Vec<Vec<f64>> = finalists.iter().map(|f| f.0.clone()).collect();
+        let scores = vfit.fitness(&points);
+        let chosen = (0..scores.len())
+            .min_by(|a, b| scores[*a].total_cmp(&scores[*b]).then(a.cmp(b)))
+            .ok_or_else(|| anyhow!("no finalist to validate"))?;
+        best = points[chosen].clone();
+        validation_json = Some(serde_json::json!({
+            "set": training_set_json(&v.set),
+            "normalised": !v.set.cost_scale.is_empty(),
+            "finalists": points.len(),
+            "chosen_rank": chosen,
+            "chosen_training_fitness": finalists[chosen].1,
+            "chosen_validation_fitness": scores[chosen],
+            "best_training_candidate_validation_fitness": scores[0],
+        }));
+        if !quiet {
+            println!(
+                "validation (noise seed {}, {} draws, {} stiffnesses): chose finalist {} of {} (F_val = {:.4e}; the training best's F_val = {:.4e})",
+                v.set.noise_seed,
+                v.set.draws,
+                v.set.stiffness.len(),
+                chosen + 1,
+                points.len(),
+                scores[chosen],
+                scores[0]
+            );
+        }
+    }
     let candidate = Candidate::neural(fit.set(), &best).map_err(|e| anyhow!("{e}"))?;
     let eval = fit
         .reference(&candidate)
@@ -469,6 +501,7 @@ fn finish(
         wall_time_s: Some((wall * 1000.0).round() / 1000.0),
         date: Some(utc_date()),
         impadm_version: Some(env!("CARGO_PKG_VERSION").into()),
+        validation: validation_json,
         notes: Some(format!(
             "R per step {:?}; the last stage stopped: {stop}; {}{}",
             eval.rewards,
@@ -521,7 +554,7 @@ fn finish(
 /// The training set as the weights file's provenance records it.
 pub fn training_set_json(set: &TrainingSet) -> serde_json::Value {
     let sim = set.plant.sim();
-    serde_json::json!({
+    let mut v = serde_json::json!({
         "plant": set.plant.name(),
         "stiffness": set.stiffness,
         "steps": set.steps,
@@ -531,7 +564,15 @@ pub fn training_set_json(set: &TrainingSet) -> serde_json::Value {
         "delay": sim.sensor.delay,
         "noise": sim.sensor.noise,
         "divergence_bound": sim.divergence_bound,
-    })
+    });
+    // Only where they differ from the thesis's procedure, so older files read the same.
+    if set.draws > 1 {
+        v["draws"] = serde_json::json!(set.draws);
+    }
+    if !set.cost_scale.is_empty() {
+        v["normalised"] = serde_json::json!(true);
+    }
+    v
 }
 
 /// `(stage, generation, best, mean)` per log row.

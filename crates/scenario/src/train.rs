@@ -56,6 +56,39 @@ pub struct TrainDoc {
     /// The thesis's second stage (fig 5.9), if wanted.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub refine: Option<RefineDoc>,
+    /// Selection of the returned network on fresh noise (and, if given, other stiffnesses).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation: Option<ValidationDoc>,
+}
+
+/// `[validation]`: at the end of the training, the best distinct networks of the final
+/// population (and each stage's best) are scored on this set, and the one with the lowest `F`
+/// there is returned.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValidationDoc {
+    /// The validation runs' noise seed; must differ from `training_set.noise_seed`. Default 101.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_seed: Option<u64>,
+    /// Noise draws per (stiffness, step). Default 4.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub draws: Option<usize>,
+    /// Stiffnesses (N/m). Default: the training set's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<StiffnessListDoc>,
+    /// How many of the final population's best distinct networks are scored. Default 20.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub finalists: Option<usize>,
+}
+
+/// The resolved `[validation]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Validation {
+    /// The validation set (the training set's plant and steps, its own seed, draws and
+    /// stiffnesses, normalised like the training set).
+    pub set: TrainingSet,
+    /// Networks scored.
+    pub finalists: usize,
 }
 
 /// `[training_set]`.
@@ -74,6 +107,15 @@ pub struct TrainingSetDoc {
     /// Seed of the runs' force noise (run `j` uses stream `j`). Default 1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_seed: Option<u64>,
+    /// Independent noise draws per (stiffness, step); each reward is their mean. Default 1 (the
+    /// thesis's single fixed draw).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub draws: Option<usize>,
+    /// Divide each (stiffness, step) pair's cost by its best fixed duty's (0.05 grid, averaged
+    /// over the draws), so `F` sums ratios to the per-stiffness optimum. Default false (the
+    /// thesis's plain sum).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normalise: Option<bool>,
     /// Cost of a run that diverges (m² s). Default 100.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub penalty: Option<f64>,
@@ -230,6 +272,8 @@ pub struct TrainConfig {
     pub plan: Plan,
     /// The master seed.
     pub seed: u64,
+    /// The validation set, if any.
+    pub validation: Option<Validation>,
     /// The document with every value filled in (what `config.resolved.toml` holds).
     pub resolved: TrainDoc,
 }
@@ -291,13 +335,103 @@ fn resolve(doc: TrainDoc) -> Result<TrainConfig, ScenarioError> {
         bad(key, msg.to_string())
     })?;
     let seed = doc.seed.unwrap_or(1);
-    let resolved = resolved_doc(&doc, &set, &plan, seed);
+    let validation = match &doc.validation {
+        None => None,
+        Some(v) => Some(validation(
+            v,
+            &set,
+            doc.training_set.normalise == Some(true),
+        )?),
+    };
+    let mut resolved = resolved_doc(&doc, &set, &plan, seed);
+    resolved.validation = validation.as_ref().map(|v| ValidationDoc {
+        noise_seed: Some(v.set.noise_seed),
+        draws: Some(v.set.draws),
+        stiffness: Some(StiffnessListDoc::List(v.set.stiffness.clone())),
+        finalists: Some(v.finalists),
+    });
+    let set = if doc.training_set.normalise == Some(true) {
+        normalise(set, "training_set.normalise")?
+    } else {
+        set
+    };
     Ok(TrainConfig {
         title: doc.title.clone(),
         set,
         plan,
         seed,
+        validation,
         resolved,
+    })
+}
+
+fn normalise(set: TrainingSet, key: &str) -> Result<TrainingSet, ScenarioError> {
+    impadm::train::heldout::normalised(&set).map_err(|e| bad(key, e.to_string()))
+}
+
+fn validation(
+    v: &ValidationDoc,
+    set: &TrainingSet,
+    normalise_it: bool,
+) -> Result<Validation, ScenarioError> {
+    let mut s = set.clone();
+    s.noise_seed = v.noise_seed.unwrap_or(101);
+    if s.noise_seed == set.noise_seed {
+        return Err(bad(
+            "validation.noise_seed",
+            format!(
+                "{} is the training set's noise seed: validation needs noise the training never saw",
+                s.noise_seed
+            ),
+        ));
+    }
+    s.draws = v.draws.unwrap_or(4);
+    if let Some(k) = &v.stiffness {
+        s.stiffness = stiffness_list(k, "validation.stiffness")?;
+    }
+    s.validate().map_err(|e| {
+        bad(
+            &format!("validation.{}", e.field),
+            format!("{} {}", e.value, e.requirement),
+        )
+    })?;
+    let finalists = v.finalists.unwrap_or(20);
+    if finalists == 0 || finalists > 1000 {
+        return Err(bad(
+            "validation.finalists",
+            format!("{finalists}: must be 1 to 1000"),
+        ));
+    }
+    let s = if normalise_it {
+        normalise(s, "validation")?
+    } else {
+        s
+    };
+    Ok(Validation { set: s, finalists })
+}
+
+fn stiffness_list(k: &StiffnessListDoc, key: &str) -> Result<Vec<f64>, ScenarioError> {
+    Ok(match k {
+        StiffnessListDoc::List(v) => v.clone(),
+        StiffnessListDoc::Range { from, to, step } => {
+            if !(step.is_finite() && *step > 0.0) {
+                return Err(bad(
+                    &format!("{key}.step"),
+                    format!("{step} must be a number > 0"),
+                ));
+            }
+            if !(from.is_finite() && to.is_finite() && to >= from) {
+                return Err(bad(
+                    key,
+                    format!("from = {from}, to = {to}: need finite values with to >= from"),
+                ));
+            }
+            let count = ((to - from) / step + 1e-9).floor() as usize + 1;
+            if count > 10_000 {
+                return Err(bad(key, format!("{count} values: at most 10000")));
+            }
+            (0..count).map(|i| from + step * i as f64).collect()
+        }
     })
 }
 
@@ -305,29 +439,7 @@ fn training_set(doc: &TrainDoc) -> Result<TrainingSet, ScenarioError> {
     let t = &doc.training_set;
     let stiffness = match &t.stiffness {
         None => TrainingSet::thesis_stiffnesses(),
-        Some(StiffnessListDoc::List(v)) => v.clone(),
-        Some(StiffnessListDoc::Range { from, to, step }) => {
-            if !(step.is_finite() && *step > 0.0) {
-                return Err(bad(
-                    "training_set.stiffness.step",
-                    format!("{step} must be a number > 0"),
-                ));
-            }
-            if !(from.is_finite() && to.is_finite() && to >= from) {
-                return Err(bad(
-                    "training_set.stiffness",
-                    format!("from = {from}, to = {to}: need finite values with to >= from"),
-                ));
-            }
-            let count = ((to - from) / step + 1e-9).floor() as usize + 1;
-            if count > 10_000 {
-                return Err(bad(
-                    "training_set.stiffness",
-                    format!("{count} values: at most 10000"),
-                ));
-            }
-            (0..count).map(|i| from + step * i as f64).collect()
-        }
+        Some(k) => stiffness_list(k, "training_set.stiffness")?,
     };
     let mut plant = match doc.plant {
         PlantKind::Mass => PlantTemplate::Mass(MassSetup::nominal(10.0)),
@@ -363,13 +475,19 @@ fn training_set(doc: &TrainDoc) -> Result<TrainingSet, ScenarioError> {
         stiffness,
         steps: t.steps.clone().unwrap_or_else(|| vec![0.5, -0.5]),
         noise_seed: t.noise_seed.unwrap_or(TrainingSet::NOISE_SEED),
+        draws: t.draws.unwrap_or(1),
+        cost_scale: Vec::new(),
         penalty: t.penalty.unwrap_or(TrainingSet::PENALTY),
     };
     set.validate().map_err(|e| {
         let field = match e.field.as_str() {
             "sensor.delay" => "training_set.delay".to_string(),
             "sensor.noise" => "training_set.noise".to_string(),
-            f if f.contains("stiffness") || f.starts_with("steps") || f == "penalty" => {
+            f if f.contains("stiffness")
+                || f.starts_with("steps")
+                || f == "penalty"
+                || f == "draws" =>
+            {
                 format!("training_set.{f}")
             }
             f => format!("training_set ({f})"),
@@ -583,6 +701,8 @@ fn resolved_doc(doc: &TrainDoc, set: &TrainingSet, plan: &Plan, seed: u64) -> Tr
             steps: Some(set.steps.clone()),
             duration: Some(sim.samples as f64 * sim.timing.sample_period),
             noise_seed: Some(set.noise_seed),
+            draws: (set.draws > 1).then_some(set.draws),
+            normalise: doc.training_set.normalise.filter(|n| *n),
             penalty: Some(set.penalty),
             delay: Some(sim.sensor.delay),
             noise: Some(sim.sensor.noise),
@@ -601,6 +721,7 @@ fn resolved_doc(doc: &TrainDoc, set: &TrainingSet, plan: &Plan, seed: u64) -> Tr
             absolute: Some(r.absolute),
             optimizer: optimizer_doc(&r.optimizer),
         }),
+        validation: None,
     }
 }
 

@@ -98,6 +98,10 @@ pub struct Provenance {
     /// impadm version that wrote the file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impadm_version: Option<String>,
+    /// The selection on a validation set, if the training made one (its set, the candidates
+    /// scored, the rank of the chosen one, its validation `F`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation: Option<serde_json::Value>,
     /// Anything else worth knowing.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub notes: Option<String>,
