@@ -2,7 +2,8 @@
 //! training set, with the scalar simulator (the reference implementation).
 
 use anyhow::{Context, Result, anyhow, bail};
-use impadm::train::{Candidate, Evaluation, TrainingSet, evaluate_reference};
+use impadm::RunLabel;
+use impadm::train::{Candidate, Evaluation, TrainingSet, evaluate_reference, simulate_set};
 use impadm_scenario::PlantKind;
 use impadm_scenario::train::load_train_str;
 use impadm_scenario::weights::{WeightsFile, parse_map_csv};
@@ -149,8 +150,11 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         Named::Duty(n) => (format!("duty_{n}"), Candidate::Fixed(n)),
         Named::Sweep => return sweep(args, &set),
     };
-    let eval = evaluate_reference(&set, &candidate).map_err(|e| anyhow!("{e}"))?;
-    let report = report_json(&name, &set, &eval);
+    let outcomes = simulate_set(&set, &candidate).map_err(|e| anyhow!("{e}"))?;
+    let costs: Vec<Option<f64>> = outcomes.iter().map(|o| o.cost).collect();
+    let labels: Vec<RunLabel> = outcomes.iter().map(|o| o.label).collect();
+    let eval = Evaluation::from_costs(&set, &costs);
+    let report = report_json(&name, &set, &eval, Some(&labels));
     let out = args
         .out
         .clone()
@@ -187,17 +191,27 @@ fn write(path: &Path, text: &str) -> Result<()> {
     fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// The JSON report of one evaluation: `F`, `R` per step (`R_fwd`/`R_bwd` for ±steps), runs.
-pub fn report_json(name: &str, set: &TrainingSet, e: &Evaluation) -> Value {
+/// The JSON report of one evaluation: `F`, `R` per step (`R_fwd`/`R_bwd` for ±steps), runs
+/// (with each run's label — converged, oscillating, diverging, diverged, failed — when given).
+pub fn report_json(
+    name: &str,
+    set: &TrainingSet,
+    e: &Evaluation,
+    labels: Option<&[RunLabel]>,
+) -> Value {
     let runs: Vec<Value> = set
         .run_specs()
         .map(|r| {
-            json!({
+            let mut v = json!({
                 "stiffness": r.stiffness,
                 "step": r.step,
                 "cost": e.finished[r.index].then_some(e.costs[r.index]),
                 "finished": e.finished[r.index],
-            })
+            });
+            if let Some(l) = labels {
+                v["label"] = json!(l[r.index].as_str());
+            }
+            v
         })
         .collect();
     let mut v = json!({

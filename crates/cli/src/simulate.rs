@@ -202,7 +202,14 @@ struct RunSummary {
     duty: Option<f64>,
     /// J = ½∫(x − x_r)² dt (m² s); null if the run did not finish.
     cost: Option<f64>,
+    /// Finished inside the divergence bound (it may still oscillate or grow: see `label`).
     stable: bool,
+    /// converged, oscillating, diverging (from the error envelope), diverged or failed.
+    label: &'static str,
+    /// Half the peak-to-peak of x − x_r in the last of the envelope's windows (m).
+    envelope_amplitude: f64,
+    /// The envelope's fitted growth rate over the second half of the run (1/s).
+    envelope_growth_rate: f64,
     failure: Option<String>,
     failure_time: Option<f64>,
     max_abs_error: f64,
@@ -235,11 +242,11 @@ impl Summary {
                     duty,
                     cost: o.cost,
                     stable: o.stable(),
+                    label: o.label.as_str(),
+                    envelope_amplitude: o.envelope.amplitude,
+                    envelope_growth_rate: o.envelope.growth_rate,
                     failure: o.fault.map(|f| f.to_string()),
-                    failure_time: o.fault.map(|f| match f {
-                        impadm::Fault::Diverged { time, .. }
-                        | impadm::Fault::Control { time, .. } => time,
-                    }),
+                    failure_time: o.fault.map(|f| f.time()),
                     max_abs_error: o.max_abs_error,
                     final_error: o.final_error,
                     samples: o.samples,
@@ -363,8 +370,8 @@ pub fn joints_figure(title: &str, results: &[RunResult]) -> Figure {
 fn print_table(title: &str, results: &[RunResult]) {
     println!("{title}");
     println!(
-        "  {:<28} {:>12} {:>8} {:>16}",
-        "run", "J (m^2 s)", "stable", "max |x-x_r| (m)"
+        "  {:<28} {:>12} {:>8} {:>12} {:>16}",
+        "run", "J (m^2 s)", "stable", "label", "max |x-x_r| (m)"
     );
     for r in results {
         let cost = r
@@ -373,8 +380,8 @@ fn print_table(title: &str, results: &[RunResult]) {
             .map_or_else(|| "—".to_string(), |c| format!("{c:.4e}"));
         let stable = if r.outcome.stable() { "yes" } else { "NO" };
         println!(
-            "  {:<28} {:>12} {:>8} {:>16.4e}",
-            r.name, cost, stable, r.outcome.max_abs_error
+            "  {:<28} {:>12} {:>8} {:>12} {:>16.4e}",
+            r.name, cost, stable, r.outcome.label, r.outcome.max_abs_error
         );
         if let Some(f) = r.outcome.fault {
             println!("  {:<28} {f}", "");

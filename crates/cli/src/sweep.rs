@@ -63,6 +63,15 @@ impl PointResult {
         self.outcomes.iter().all(|o| o.stable() && o.cost.is_some())
     }
 
+    /// The worst of the runs' labels (converged < oscillating < diverging < diverged < failed).
+    fn label(&self) -> impadm::RunLabel {
+        self.outcomes
+            .iter()
+            .map(|o| o.label)
+            .max()
+            .unwrap_or(impadm::RunLabel::Converged)
+    }
+
     /// `J` summed over the runs in scenario order, `+∞` if any run did not finish.
     fn cost(&self) -> f64 {
         if self.stable() {
@@ -214,6 +223,15 @@ pub fn run(args: &Args) -> Result<()> {
         points: results.len(),
         stable_points: results.iter().filter(|r| r.stable()).count(),
         unstable_points: results.iter().filter(|r| !r.stable()).count(),
+        labels: impadm::RunLabel::ALL
+            .iter()
+            .map(|&l| {
+                (
+                    l.as_str(),
+                    results.iter().filter(|r| r.label() == l).count(),
+                )
+            })
+            .collect(),
         runs_simulated: runs,
         threads,
         simulation_time_s: sim_time,
@@ -341,12 +359,18 @@ fn num(v: Option<f64>) -> String {
     }
 }
 
-/// `points.csv`: the grid values, `cost`, `stable`, then `cost_<run>` per run.
+/// `points.csv`: the grid values, `cost`, `stable`, `label` (the worst run's), then `cost_<run>`
+/// and `label_<run>` per run.
 fn points_csv(grid: &Grid, run_names: &[String], results: &[PointResult]) -> Vec<u8> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = grid.axes.iter().map(|a| a.key.clone()).collect();
-    header.extend(["cost".to_string(), "stable".to_string()]);
+    header.extend([
+        "cost".to_string(),
+        "stable".to_string(),
+        "label".to_string(),
+    ]);
     header.extend(run_names.iter().map(|n| format!("cost_{n}")));
+    header.extend(run_names.iter().map(|n| format!("label_{n}")));
     w.write_record(&header).expect("writing to memory");
     for (i, r) in results.iter().enumerate() {
         let mut rec: Vec<String> = grid
@@ -357,11 +381,13 @@ fn points_csv(grid: &Grid, run_names: &[String], results: &[PointResult]) -> Vec
             .collect();
         rec.push(num(Some(r.cost())));
         rec.push(r.stable().to_string());
+        rec.push(r.label().as_str().to_string());
         rec.extend(
             r.outcomes
                 .iter()
                 .map(|o| num(o.cost.filter(|_| o.stable()))),
         );
+        rec.extend(r.outcomes.iter().map(|o| o.label.as_str().to_string()));
         w.write_record(&rec).expect("writing to memory");
     }
     w.into_inner().expect("writing to memory")
@@ -396,6 +422,8 @@ struct Summary {
     points: usize,
     stable_points: usize,
     unstable_points: usize,
+    /// Points per label (a point's label is its worst run's).
+    labels: std::collections::BTreeMap<&'static str, usize>,
     runs_simulated: usize,
     threads: usize,
     /// Seconds spent simulating.
@@ -417,6 +445,14 @@ fn print_report(s: &Summary, optimum: Option<(&[Optimum], &[f64])>) {
         s.runs_per_second,
         s.unstable_points
     );
+    let counts: Vec<String> = impadm::RunLabel::ALL
+        .iter()
+        .filter_map(|l| {
+            let n = s.labels.get(l.as_str()).copied().unwrap_or(0);
+            (n > 0).then(|| format!("{l} {n}"))
+        })
+        .collect();
+    println!("  points by label (worst run): {}", counts.join(", "));
     let Some((rows, none)) = optimum else {
         return;
     };

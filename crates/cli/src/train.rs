@@ -489,6 +489,7 @@ fn finish(
             "trained network",
             &config.set,
             &eval,
+            None,
         ))? + "\n"),
     )?;
     let rows = read_log(&out.join("log.csv"))?;

@@ -70,7 +70,7 @@ fn writes_points_summary_optimal_map_and_plots() {
     let lines: Vec<&str> = points.lines().collect();
     assert_eq!(
         lines[0],
-        "environment.stiffness,controller.duty,cost,stable,cost_up,cost_down"
+        "environment.stiffness,controller.duty,cost,stable,label,cost_up,cost_down,label_up,label_down"
     );
     assert_eq!(lines.len(), 1 + 6 * 21, "rows of points.csv");
     assert!(lines[1].starts_with("10,0,"), "{}", lines[1]);
@@ -81,8 +81,29 @@ fn writes_points_summary_optimal_map_and_plots() {
         let rec = rec.unwrap();
         assert_eq!(&rec[3], "true", "{rec:?}");
         let f = |i: usize| rec[i].parse::<f64>().unwrap();
-        assert!((f(2) - (f(4) + f(5))).abs() <= 1e-15 * f(2), "{rec:?}");
+        assert!((f(2) - (f(5) + f(6))).abs() <= 1e-15 * f(2), "{rec:?}");
+        // The point's label is the worse of its runs' labels.
+        let rank = |l: &str| {
+            [
+                "converged",
+                "oscillating",
+                "diverging",
+                "diverged",
+                "failed",
+            ]
+            .iter()
+            .position(|x| *x == l)
+            .unwrap_or_else(|| panic!("unknown label {l:?}: {rec:?}"))
+        };
+        assert_eq!(rank(&rec[4]), rank(&rec[7]).max(rank(&rec[8])), "{rec:?}");
     }
+    // The labels are not all one value: admittance at 3210 N/m keeps oscillating.
+    assert!(
+        points
+            .lines()
+            .any(|l| l.starts_with("3210,1,") && l.contains(",oscillating,")),
+        "{points}"
+    );
     let optimal = read(&out.join("optimal.csv"));
     assert_eq!(optimal.lines().next(), Some("stiffness,duty,cost"));
     let rows = optimal_rows(&out);
@@ -94,6 +115,13 @@ fn writes_points_summary_optimal_map_and_plots() {
     assert_eq!(s["points"], 126, "{s}");
     assert_eq!(s["runs_simulated"], 252, "{s}");
     assert_eq!(s["stable_points"], 126, "{s}");
+    let by_label: u64 = s["labels"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert_eq!(by_label, 126, "{s}");
     assert_eq!(s["plant"], "mass", "{s}");
     assert_eq!(s["grid"][0]["count"], 6, "{s}");
     assert_eq!(s["grid"][1]["count"], 21, "{s}");

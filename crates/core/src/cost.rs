@@ -28,6 +28,12 @@ impl Cost {
         self.samples += 1;
     }
 
+    /// The running sum of `e²` (non-finite only if an error was).
+    #[inline(always)]
+    pub fn sum_of_squares(&self) -> f64 {
+        self.sum
+    }
+
     /// `J` for samples spaced `dt` apart (m² s). Zero for fewer than two samples.
     pub fn value(&self, dt: f64) -> f64 {
         if self.samples < 2 {

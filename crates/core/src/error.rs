@@ -94,6 +94,22 @@ pub enum Fault {
         /// Normal position at that time (m); non-finite if the state was.
         position: f64,
     },
+    /// The reference trajectory `x_r` (the desired impedance's ideal response) became
+    /// non-finite or left the divergence bound, while the plant had not.
+    Reference {
+        /// Time of the first outer sample at which it was seen (s).
+        time: f64,
+        /// `x_r` at that time (m).
+        position: f64,
+    },
+    /// The accumulated cost became non-finite (a guard: with the plant and the reference
+    /// inside the bound it cannot).
+    Cost {
+        /// Time of the sample (s).
+        time: f64,
+        /// The running sum at that time.
+        value: f64,
+    },
     /// A controller could not compute its command (e.g. a set-point outside the workspace).
     Control {
         /// Time of the sample (s).
@@ -103,6 +119,18 @@ pub enum Fault {
         /// Position at which it happened (m), up to two components.
         position: [f64; 2],
     },
+}
+
+impl Fault {
+    /// The time of the sample at which the run stopped (s).
+    pub fn time(&self) -> f64 {
+        match *self {
+            Fault::Diverged { time, .. }
+            | Fault::Reference { time, .. }
+            | Fault::Cost { time, .. }
+            | Fault::Control { time, .. } => time,
+        }
+    }
 }
 
 /// The reason for a [`Fault::Control`].
@@ -119,6 +147,13 @@ impl fmt::Display for Fault {
         match self {
             Fault::Diverged { time, position } => {
                 write!(f, "diverged at t = {time:.4} s (position {position:.4e} m)")
+            }
+            Fault::Reference { time, position } => write!(
+                f,
+                "reference diverged at t = {time:.4} s (x_r = {position:.4e} m): the target impedance is too fast for the plant step"
+            ),
+            Fault::Cost { time, value } => {
+                write!(f, "cost non-finite at t = {time:.4} s (sum {value:e})")
             }
             Fault::Control {
                 time,

@@ -13,6 +13,8 @@
 //! * [`policy`] — the duty-cycle policies and the quantiser.
 //! * [`sensor`], [`profile`], [`reference`], [`cost`], [`integrate`] — the parts the simulator uses.
 //! * [`sim`] — the one loop that owns time: the two-rate digital loop of SPEC §1.
+//! * [`label`] — a finished run's label (converged, oscillating, diverging) from its error
+//!   envelope.
 //! * [`stability`] — the exact period map of the linear closed loop and its spectral radius
 //!   (thesis §2.6.2, eq 4.6).
 //! * [`train`] — offline training of the neural duty policy: fitness, batched kernels, optimisers.
@@ -22,6 +24,7 @@
 //! let setup = MassSetup::nominal(1300.0);        // thesis §2.7 parameters, k_e = 1300 N/m
 //! let run = setup.run(ControllerKind::Hybrid { duty: 0.6 }).unwrap();
 //! assert!(run.stable());
+//! assert!(run.settled()); // converged, not merely inside the divergence bound
 //! assert!(run.cost.unwrap() < 1e-4);
 //! ```
 
@@ -32,6 +35,7 @@ pub mod control;
 pub mod cost;
 pub mod error;
 pub mod integrate;
+pub mod label;
 pub mod lin;
 pub mod mass;
 pub mod plant;
@@ -47,6 +51,7 @@ pub mod timing;
 pub mod train;
 
 pub use error::{Fault, ParamError};
+pub use label::RunLabel;
 pub use timing::Timing;
 
 /// The README's Rust examples compile and run as doc tests.

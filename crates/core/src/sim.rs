@@ -5,13 +5,17 @@
 //! plant (and the drive's inner servo) with `substeps` RK4 steps of `h = T/substeps`, recording
 //! the true contact force for the sensor after every plant step. The reference trajectory is
 //! integrated alongside at the same step; the cost accumulates `½ (x − x_r)²` over the samples
-//! `t_0 … t_N` by the trapezoid rule. A state that turns non-finite or leaves the divergence bound
-//! ends the run as unstable; a controller error ends it as failed. Neither produces a NaN cost.
+//! `t_0 … t_N` by the trapezoid rule. A plant state or a reference that turns non-finite or
+//! leaves the divergence bound ends the run as unstable (so does a non-finite cost); a controller
+//! error ends it as failed. None of them produces a NaN cost. A run that finishes is labelled from
+//! its error envelope over its second half ([`crate::label`]): converged, oscillating or
+//! diverging.
 
 use crate::control::{Controller, Phase};
 use crate::cost::Cost;
 use crate::error::{Fault, ParamError, positive};
 use crate::integrate::rk4;
+use crate::label::{Envelope, EnvelopeTracker, RunLabel};
 use crate::lin::Lin;
 use crate::plant::{Input, Interface, IoCommand, Plant};
 use crate::profile::CommandProfile;
@@ -33,7 +37,7 @@ pub struct SimConfig {
     pub seed: u64,
     /// Stream of the noise generator (one per run, so runs are independent of thread order).
     pub stream: u64,
-    /// A run whose normal displacement exceeds this bound (m) is unstable.
+    /// A run whose normal displacement, or whose reference, exceeds this bound (m) is unstable.
     pub divergence_bound: f64,
 }
 
@@ -89,12 +93,22 @@ pub struct Outcome {
     pub max_abs_error: f64,
     /// `x − x_r` at the last sample simulated (m).
     pub final_error: f64,
+    /// The error envelope over the second half of the samples simulated.
+    pub envelope: Envelope,
+    /// How the run behaved: from the fault if there was one, else from the envelope.
+    pub label: RunLabel,
 }
 
 impl Outcome {
-    /// Whether the run finished without diverging or failing.
+    /// Whether the run finished without diverging or failing (it may still have been growing
+    /// or oscillating inside the divergence bound: see [`settled`](Self::settled)).
     pub fn stable(&self) -> bool {
         self.fault.is_none()
+    }
+
+    /// Whether the run finished and its error envelope converged ([`RunLabel::Converged`]).
+    pub fn settled(&self) -> bool {
+        self.label == RunLabel::Converged
     }
 
     /// The cost, or `penalty` if the run did not finish (for optimisers: finite, never NaN).
@@ -171,6 +185,7 @@ pub struct Simulation<'a, P: Plant, C> {
     samples: usize,
     max_abs_error: f64,
     final_error: f64,
+    envelope: EnvelopeTracker,
     fault: Option<Fault>,
     done: bool,
 }
@@ -205,6 +220,7 @@ where
             samples: 0,
             max_abs_error: 0.0,
             final_error: 0.0,
+            envelope: EnvelopeTracker::new(cfg.samples + 1),
             fault: None,
             done: false,
         }
@@ -275,11 +291,32 @@ where
             self.done = true;
             return;
         }
-        self.samples += 1;
-        let err = pos - self.reference.position();
+        let xr = self.reference.position();
+        if !xr.is_finite()
+            || !self.reference.velocity().is_finite()
+            || xr.abs() > self.cfg.divergence_bound
+        {
+            self.fault = Some(Fault::Reference {
+                time: t,
+                position: xr,
+            });
+            self.done = true;
+            return;
+        }
+        let err = pos - xr;
         self.cost.add(err);
+        if !self.cost.sum_of_squares().is_finite() {
+            self.fault = Some(Fault::Cost {
+                time: t,
+                value: self.cost.sum_of_squares(),
+            });
+            self.done = true;
+            return;
+        }
+        self.samples += 1;
         self.max_abs_error = self.max_abs_error.max(err.abs());
         self.final_error = err;
+        self.envelope.push(k, err);
         let measured = self.sensor.read();
         let r = self.task.command.eval(t);
         let last = k == self.cfg.samples;
@@ -342,12 +379,22 @@ where
     /// The outcome so far (final once [`is_done`](Self::is_done)).
     pub fn outcome(&self) -> Outcome {
         let finished = self.fault.is_none() && self.done;
+        let envelope = self.envelope.envelope(self.cfg.timing.sample_period);
+        let label = match self.fault {
+            None => envelope.label(),
+            Some(Fault::Control { .. }) => RunLabel::Failed,
+            Some(Fault::Diverged { .. } | Fault::Reference { .. } | Fault::Cost { .. }) => {
+                RunLabel::Diverged
+            }
+        };
         Outcome {
             cost: finished.then(|| self.cost.value(self.cfg.timing.sample_period)),
             fault: self.fault,
             samples: self.samples,
             max_abs_error: self.max_abs_error,
             final_error: self.final_error,
+            envelope,
+            label,
         }
     }
 }

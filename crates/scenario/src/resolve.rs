@@ -485,6 +485,14 @@ fn arm_field(e: ParamError) -> ParamError {
         "arm.initial_angle_1" => deg(e, "arm.initial_angle_1_deg"),
         "arm.initial_angle_2" => deg(e, "arm.initial_angle_2_deg"),
         "environment.angle" => deg(e, "environment.angle_deg"),
+        // The scenario's [target] is isotropic: both directions come from the same fields.
+        f if f.starts_with("target.normal.") || f.starts_with("target.tangential.") => {
+            let name = f.rsplit('.').next().unwrap_or(f);
+            ParamError {
+                field: format!("target.{name}"),
+                ..e
+            }
+        }
         _ => e,
     }
 }

@@ -4,6 +4,7 @@ use super::report::{Claim, FigureRef, Section, Table};
 use super::{Ctx, kv_table};
 use crate::simulate::{RunResult, load_scenario, run_all, write_outputs};
 use anyhow::Result;
+use impadm::RunLabel;
 use impadm::control::ControllerSpec;
 use impadm::policy::{FixedDuty, Policy};
 use impadm_scenario::{ControllerDoc, ControllerKindDoc, PolicyDoc, Run, Scenario, Setup};
@@ -187,14 +188,15 @@ pub fn run_scenario_with(
     Ok((results, figs))
 }
 
-/// A table of the runs' costs.
+/// A table of the runs' costs and labels (converged, oscillating, diverging, diverged, failed:
+/// a run inside the divergence bound is not necessarily settled).
 pub fn cost_table(caption: &str, results: &[RunResult]) -> Table {
     Table {
         caption: caption.into(),
         header: vec![
             "run".into(),
             "J (m² s)".into(),
-            "stable".into(),
+            "behaviour".into(),
             "max |x − x_r| (m)".into(),
         ],
         rows: results
@@ -203,11 +205,7 @@ pub fn cost_table(caption: &str, results: &[RunResult]) -> Table {
                 vec![
                     r.name.clone(),
                     fmt_j(r.outcome.cost),
-                    if r.outcome.stable() {
-                        "yes".into()
-                    } else {
-                        "no".into()
-                    },
+                    r.outcome.label.as_str().into(),
                     format!("{:.3e}", r.outcome.max_abs_error),
                 ]
             })
@@ -312,11 +310,21 @@ fn fixed_duty(ctx: &Ctx) -> Result<Section> {
             .map_or(0.0, |r| persistence(r, 0.5))
     };
     let (pa, pi) = (pers("admittance"), pers("impedance"));
+    let label = |name: &str| {
+        stiff
+            .iter()
+            .find(|r| r.name == name)
+            .map_or(RunLabel::Failed, |r| r.outcome.label)
+    };
+    let (la, li) = (label("admittance"), label("impedance"));
     s.claims.push(claim(
         "In stiff contact admittance control keeps oscillating while impedance control settles (§2.7).",
         "Large oscillations for admittance, well damped oscillations for impedance.",
-        format!("RMS of the error over 0.5–1 s relative to its peak: admittance {pa:.2}, impedance {pi:.2}"),
-        pa > 0.3 && pi < 0.15,
+        format!("RMS of the error over 0.5–1 s relative to its peak: admittance {pa:.2}, impedance {pi:.2}; labels: admittance {la}, impedance {li}"),
+        pa > 0.3
+            && pi < 0.15
+            && matches!(la, RunLabel::Oscillating | RunLabel::Diverging)
+            && li == RunLabel::Converged,
     ));
     let (ji, ja) = (cost(mid, "impedance"), cost(mid, "admittance"));
     let (nb, jb) = best_interior(mid);

@@ -91,6 +91,10 @@ impl ArmSetup {
             "divergence_bound" => e,
             _ => e.within("sensor"),
         })?;
+        self.target
+            .normal
+            .check_step(self.sim.timing.plant_step(), self.stiffness.max())
+            .map_err(|e| e.within("target.normal"))?;
         Ok(())
     }
 

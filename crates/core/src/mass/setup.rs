@@ -66,6 +66,9 @@ impl MassSetup {
             "divergence_bound" => e,
             _ => e.within("sensor"),
         })?;
+        self.target
+            .check_step(self.sim.timing.plant_step(), self.stiffness.max())
+            .map_err(|e| e.within("target"))?;
         Ok(())
     }
 
