@@ -223,3 +223,27 @@ fn print_messages() {
         println!("{s}\n   -> {}", load_with(&[s]).unwrap_err());
     }
 }
+
+/// A target impedance the reference integrator cannot resolve at the plant step is refused up
+/// front, naming the field as written (bug report: `[target] damping = 3e4` gave a NaN cost
+/// reported as a stable run; `target.inertia = 8e-8` on the arm likewise).
+#[test]
+fn a_target_too_fast_for_the_plant_step_is_refused() {
+    fails_naming(
+        &["controller.kind=\"admittance\"", "target.damping=3e4"],
+        &["target.damping = 30000: ", "plant step", "RK4"],
+    );
+    // More substeps make the same target resolvable (h = 1e-5 s: 3.75 → 0.375).
+    load_with(&["target.damping=3e4", "timing.substeps=100"]).unwrap();
+    let arm = r#"
+plant = "arm"
+[controller]
+kind = "admittance"
+[environment]
+stiffness = 3200
+[target]
+inertia = 8e-8
+"#;
+    let msg = load_str(arm, &[]).map(|_| ()).unwrap_err().to_string();
+    assert!(msg.contains("target.inertia = 0.00000008: "), "{msg}");
+}
