@@ -522,6 +522,7 @@ fn finish(
             "trained network",
             &config.set,
             &eval,
+            None,
         ))? + "\n"),
     )?;
     let rows = read_log(&out.join("log.csv"))?;
