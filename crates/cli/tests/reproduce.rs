@@ -109,7 +109,13 @@ fn retrain_uses_the_newly_trained_weights() {
     let out = tmp.path().join("retrained");
     let retrained = quick_report(&out, &["--retrain"]);
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    for name in ["mass_budget", "mass_specialised_1600", "arm_table_5_4"] {
+    for name in [
+        "mass",
+        "arm",
+        "mass_budget",
+        "mass_specialised_1600",
+        "arm_table_5_4",
+    ] {
         let new =
             std::fs::read_to_string(out.join(format!("retrained/weights/{name}/weights.json")))
                 .unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -20,12 +20,29 @@ pub fn all() -> Vec<Experiment> {
     vec![
         ("fixed", "fixed duty cycles", fixed_duty),
         ("optimal", "optimal fixed duty", optimal_map),
-        ("trained", "trained policy", trained_policy),
-        ("varying", "time-varying stiffness", time_varying),
-        ("robustness", "robustness", robustness),
-        ("specialised", "specialised training", specialised),
-        ("profiles", "command profiles", command_profiles),
-        ("stability", "stability maps", stability_maps),
+        ("trained", "trained policy", super::trained::section),
+        ("heldout", "out of sample", super::heldout::section),
+        (
+            "varying",
+            "time-varying stiffness",
+            super::varying::time_varying,
+        ),
+        ("robustness", "robustness", super::robustness::robustness),
+        (
+            "specialised",
+            "specialised training",
+            super::specialised::specialised,
+        ),
+        (
+            "profiles",
+            "command profiles",
+            super::profiles::command_profiles,
+        ),
+        (
+            "stability",
+            "stability maps",
+            super::stability_maps::stability_maps,
+        ),
     ]
 }
 
@@ -43,7 +60,7 @@ pub fn cost(results: &[RunResult], name: &str) -> Option<f64> {
 }
 
 /// The duty cycle a run's controller stands for (0 impedance, 1 admittance), if fixed.
-fn fixed_duty_of(spec: &ControllerSpec) -> Option<f64> {
+pub(super) fn fixed_duty_of(spec: &ControllerSpec) -> Option<f64> {
     match spec {
         ControllerSpec::Impedance => Some(0.0),
         ControllerSpec::Admittance => Some(1.0),
@@ -53,7 +70,7 @@ fn fixed_duty_of(spec: &ControllerSpec) -> Option<f64> {
 }
 
 /// The fixed-duty run with the lowest cost: `(n, J)`.
-fn best_fixed(results: &[RunResult]) -> (f64, f64) {
+pub(super) fn best_fixed(results: &[RunResult]) -> (f64, f64) {
     results
         .iter()
         .filter_map(|r| Some((fixed_duty_of(&r.controller)?, r.outcome.cost?)))
@@ -64,7 +81,7 @@ fn best_fixed(results: &[RunResult]) -> (f64, f64) {
 }
 
 /// The lowest cost among hybrids with `0 < n < 1`: `(n, J)`.
-fn best_interior(results: &[RunResult]) -> (f64, f64) {
+pub(super) fn best_interior(results: &[RunResult]) -> (f64, f64) {
     results
         .iter()
         .filter_map(|r| Some((fixed_duty_of(&r.controller)?, r.outcome.cost?)))
@@ -77,7 +94,7 @@ fn best_interior(results: &[RunResult]) -> (f64, f64) {
 
 /// Late-time RMS of the error over its peak: near 0 for a damped response, large for a
 /// sustained oscillation.
-fn persistence(r: &RunResult, from: f64) -> f64 {
+pub(super) fn persistence(r: &RunResult, from: f64) -> f64 {
     let t = r.trace.column("t");
     let e = r.trace.column("error");
     let late: Vec<f64> = t
@@ -92,7 +109,7 @@ fn persistence(r: &RunResult, from: f64) -> f64 {
 }
 
 /// The cost of `setup` under a fixed duty `n` (`None` if unstable).
-fn fixed_cost(setup: &Setup, n: f64) -> Result<Option<f64>> {
+pub(super) fn fixed_cost(setup: &Setup, n: f64) -> Result<Option<f64>> {
     let spec = ControllerSpec::Hybrid(Policy::Fixed(FixedDuty(n)));
     Ok(match setup {
         Setup::Mass(m) => m.run_spec(&spec, &mut ())?.cost,
@@ -118,7 +135,7 @@ pub fn search_best_duty(ctx: &Ctx, setup: &Setup) -> Result<(f64, f64)> {
 }
 
 /// Adds to `scenario` a run of the hybrid with the best fixed duty for its first run's setup.
-fn add_best_fixed(ctx: &Ctx, scenario: &mut Scenario) -> Result<()> {
+pub(super) fn add_best_fixed(ctx: &Ctx, scenario: &mut Scenario) -> Result<()> {
     let Some(first) = scenario.runs.first() else {
         return Ok(());
     };
@@ -213,7 +230,7 @@ pub fn cost_table(caption: &str, results: &[RunResult]) -> Table {
     }
 }
 
-fn claim(statement: &str, thesis: &str, measured: String, holds: bool) -> Claim {
+pub(super) fn claim(statement: &str, thesis: &str, measured: String, holds: bool) -> Claim {
     Claim {
         statement: statement.into(),
         thesis: thesis.into(),
@@ -222,12 +239,12 @@ fn claim(statement: &str, thesis: &str, measured: String, holds: bool) -> Claim 
     }
 }
 
-fn lt(a: Option<f64>, b: Option<f64>) -> bool {
+pub(super) fn lt(a: Option<f64>, b: Option<f64>) -> bool {
     matches!((a, b), (Some(x), Some(y)) if x < y) || (a.is_some() && b.is_none())
 }
 
 /// 1. Fixed duty cycles, both plants (thesis figs 2.9–2.11, 3.2–3.4).
-fn fixed_duty(ctx: &Ctx) -> Result<Section> {
+pub(super) fn fixed_duty(ctx: &Ctx) -> Result<Section> {
     let id = "fixed";
     let mut s = Section {
         id: id.into(),
@@ -365,33 +382,15 @@ fn fixed_duty(ctx: &Ctx) -> Result<Section> {
         format!("best hybrid n = {nb:.1}: J = {jb:.3e}; impedance {}, admittance {}", fmt_j(ji), fmt_j(ja)),
         jb < ji.unwrap_or(f64::INFINITY).min(ja.unwrap_or(f64::INFINITY)),
     ));
-    let tang = arm_stiff
-        .iter()
-        .map(|r| {
-            r.trace
-                .column("tangential_error")
-                .iter()
-                .fold(0.0f64, |m, v| m.max(v.abs()))
-        })
-        .fold(0.0f64, f64::max);
-    s.claims.push(claim(
-        "Arm, stiff wall: the error along the wall stays around a millimetre (§6.1).",
-        "The maximum error along the wall is around 1 mm, in stiff environments.",
-        format!(
-            "largest |t̂·(p − p_0)| over the runs at 3200 N/m: {:.2} mm",
-            tang * 1e3
-        ),
-        (0.3e-3..3e-3).contains(&tang),
-    ));
     Ok(s)
 }
 
 /// A `(stiffness, duty, cost)` row.
-type Point3 = (f64, f64, f64);
+pub(super) type Point3 = (f64, f64, f64);
 
 /// `(stiffness, duty, cost)` rows of an `optimal.csv`, and the per-point costs of `points.csv`
 /// keyed by (stiffness, duty).
-fn read_sweep(dir: &Path) -> Result<(Vec<Point3>, Vec<Point3>)> {
+pub(super) fn read_sweep(dir: &Path) -> Result<(Vec<Point3>, Vec<Point3>)> {
     let rows = |file: &str, cols: [&str; 3]| -> Result<Vec<Point3>> {
         let mut r = csv::Reader::from_path(dir.join(file))?;
         let h = r.headers()?.clone();
@@ -426,7 +425,7 @@ fn read_sweep(dir: &Path) -> Result<(Vec<Point3>, Vec<Point3>)> {
 }
 
 /// Sweeps one plant's ±0.5 m steps over stiffness × duty into `<section>/<name>/`.
-fn sweep_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<std::path::PathBuf> {
+pub(super) fn sweep_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<std::path::PathBuf> {
     let dir = ctx.section_dir(section)?.join(format!("sweep_{plant}"));
     let (ke, n) = if ctx.quick {
         ("10:3210:400", "0:1:0.1")
@@ -448,7 +447,7 @@ fn sweep_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<std::path::PathB
 }
 
 /// 2. The optimal fixed duty per stiffness and the three-way comparisons (figs 4.7–4.10, 5.8).
-fn optimal_map(ctx: &Ctx) -> Result<Section> {
+pub(super) fn optimal_map(ctx: &Ctx) -> Result<Section> {
     let id = "optimal";
     let mut s = Section {
         id: id.into(),
@@ -556,23 +555,23 @@ fn optimal_map(ctx: &Ctx) -> Result<Section> {
 }
 
 /// The results of the runs whose name starts with `prefix`.
-fn named<'a>(results: &'a [RunResult], prefix: &str) -> Option<&'a RunResult> {
+pub(super) fn named<'a>(results: &'a [RunResult], prefix: &str) -> Option<&'a RunResult> {
     results.iter().find(|r| r.name.starts_with(prefix))
 }
 
 /// The mean duty of a run over its samples.
-fn mean_duty(r: &RunResult) -> f64 {
+pub(super) fn mean_duty(r: &RunResult) -> f64 {
     let d = r.trace.column("duty");
     d.iter().sum::<f64>() / d.len().max(1) as f64
 }
 
 /// `J` of the run named by `prefix`.
-fn j_of(results: &[RunResult], prefix: &str) -> Option<f64> {
+pub(super) fn j_of(results: &[RunResult], prefix: &str) -> Option<f64> {
     named(results, prefix).and_then(|r| r.outcome.cost)
 }
 
 /// Whether the adaptive run beats both pure controllers, with the numbers.
-fn beats_both(results: &[RunResult]) -> (bool, String) {
+pub(super) fn beats_both(results: &[RunResult]) -> (bool, String) {
     let (a, i, d) = (
         j_of(results, "adaptive"),
         j_of(results, "impedance"),
@@ -589,114 +588,9 @@ fn beats_both(results: &[RunResult]) -> (bool, String) {
     )
 }
 
-/// The ratio of the adaptive run's cost to the best fixed n's.
-fn ratio_to_best(results: &[RunResult]) -> Option<f64> {
-    Some(j_of(results, "adaptive")? / j_of(results, "hybrid, best fixed")?)
-}
-
-/// 3. The trained policy against the optimal fixed n and the pure controllers (figs 6.1–6.9).
-fn trained_policy(ctx: &Ctx) -> Result<Section> {
-    let id = "trained";
-    let mut s = Section {
-        id: id.into(),
-        title: "3. The trained adaptive hybrid against fixed controllers".into(),
-        figures_of_thesis: "figs 6.1–6.4 (1-DOF), 6.5–6.8 (arm), 6.9 (joint angles)".into(),
-        text: "The neural policy trained over k_e = 10 … 3210 N/m (weights in weights/) runs against pure impedance, pure admittance, the hybrid with the per-stiffness optimal fixed n read from the map of `impadm sweep`, and the hybrid with the best fixed n found by search for this very run. 700 and 2100 N/m are not in the training set. The duty panel shows n(t) as the network chooses it once per switching period.".into(),
-        ..Section::default()
-    };
-    let mut rows = Vec::new();
-    for plant in ["mass", "arm"] {
-        let figs: &[(u32, &str)] = if plant == "mass" {
-            &[(10, "6.1"), (700, "6.2"), (2100, "6.3"), (3200, "6.4")]
-        } else {
-            &[(10, "6.5"), (700, "6.6"), (2100, "6.7"), (3200, "6.8")]
-        };
-        let label = if plant == "mass" { "1-DOF" } else { "arm" };
-        let mut all_beat = (true, Vec::new());
-        let mut ratios = Vec::new();
-        let mut means = Vec::new();
-        for (ke, fig) in figs {
-            let rel = format!(
-                "scenarios/fig{}_{plant}_neural_ke{ke}.toml",
-                fig.replace('.', "_")
-            );
-            let caption = format!("Fig. {fig} — {label}, k_e = {ke} N/m");
-            let (r, f) = run_scenario_with(ctx, id, &rel, &caption, true)?;
-            s.figures.extend(f);
-            let (b, text) = beats_both(&r);
-            all_beat.0 &= b;
-            all_beat.1.push(format!("{ke} N/m: {text}"));
-            let ratio = ratio_to_best(&r).unwrap_or(f64::INFINITY);
-            ratios.push(format!("{ke} N/m: {ratio:.2}"));
-            let mean = named(&r, "adaptive").map_or(f64::NAN, mean_duty);
-            means.push((*ke, mean));
-            let best = named(&r, "hybrid, best fixed").map_or(String::new(), |x| x.name.clone());
-            rows.push(vec![
-                label.to_string(),
-                ke.to_string(),
-                fmt_j(j_of(&r, "adaptive")),
-                format!("{mean:.2}"),
-                fmt_j(j_of(&r, "hybrid, best fixed")),
-                best.trim_start_matches("hybrid, best fixed n = ")
-                    .to_string(),
-                fmt_j(j_of(&r, "hybrid, optimal n (map)")),
-                fmt_j(j_of(&r, "impedance")),
-                fmt_j(j_of(&r, "admittance")),
-            ]);
-            s.tables.push(cost_table(&caption, &r));
-        }
-        s.claims.push(claim(
-            &format!("{label}: the adaptive hybrid beats both pure controllers at 10, 700, 2100 and 3200 N/m (§6.1)."),
-            "In any case it improves the performance of the pure impedance and admittance control.",
-            all_beat.1.join("; "),
-            all_beat.0,
-        ));
-        let worst = ratios
-            .iter()
-            .filter_map(|t| t.rsplit(": ").next()?.parse::<f64>().ok())
-            .fold(0.0f64, f64::max);
-        s.claims.push(claim(
-            &format!("{label}: the adaptive hybrid is comparable to the best fixed n at each stiffness — within a factor 2 in J (§6.1)."),
-            "An error response comparable to the one with the best fixed n, at the extremes and in the middle of the range.",
-            format!("J_adaptive / J_best fixed n: {}", ratios.join(", ")),
-            worst <= 2.0,
-        ));
-        if plant == "mass" {
-            let falls = means.windows(2).all(|w| w[1].1 <= w[0].1 + 0.05);
-            s.claims.push(claim(
-                "1-DOF: the network's n follows the best fixed n — near 1 in soft contact, lower as k_e rises (§6.1).",
-                "About 1 at 10 N/m, around 0.8 at 700 N/m, … about 0.4 at 3200 N/m.",
-                means.iter().map(|(k, m)| format!("mean n at {k} N/m: {m:.2}")).collect::<Vec<_>>().join(", "),
-                means[0].1 >= 0.8 && falls,
-            ));
-        }
-    }
-    s.tables.insert(
-        0,
-        Table {
-            caption: "Adaptive hybrid vs fixed controllers (J in m² s; step 0 → 0.5 m)".into(),
-            header: [
-                "plant",
-                "k_e (N/m)",
-                "adaptive",
-                "mean n",
-                "best fixed n",
-                "n*",
-                "map n",
-                "impedance",
-                "admittance",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows,
-        },
-    );
-    Ok(s)
-}
-
 /// Runs scenario files that compare the adaptive hybrid with the pure controllers and checks
 /// that it beats both in each; returns the section's claims' evidence.
-fn compare_all(
+pub(super) fn compare_all(
     ctx: &Ctx,
     s: &mut Section,
     files: &[(&str, &str)],
@@ -710,361 +604,6 @@ fn compare_all(
         out.push(((*caption).to_string(), r));
     }
     Ok(out)
-}
-
-/// 4. Time-varying stiffness (figs 6.10–6.15).
-fn time_varying(ctx: &Ctx) -> Result<Section> {
-    let mut s = Section {
-        id: "varying".into(),
-        title: "4. Time-varying stiffness".into(),
-        figures_of_thesis: "figs 6.10–6.15".into(),
-        text: "The thesis shows these experiments only as plots, so each profile is defined in a shipped scenario file. (a) scenarios/fig6_10_mass_piecewise.toml: k_e jumps 10 → 3000 → 300 → 2000 N/m every 2 s while the command makes unit steps up and down every second. (b) scenarios/fig6_12_mass_exponential.toml: one unit step; k_e starts stiff (3000 N/m), relaxes exponentially (τ = 0.15 s) to a soft 10 N/m from t = 1 s, then back to 3000 N/m from t = 2.5 s. (c) scenarios/fig6_14_arm_exponential.toml: the arm starts at 4500 N/m (outside the training range), softening exponentially to 300 N/m, with a 0.7 m step (larger than the 0.5 m trained). The map run knows k_e(t) and uses the optimal fixed n of the current stiffness; the adaptive network does not know k_e.".into(),
-        ..Section::default()
-    };
-    let files = [
-        (
-            "scenarios/fig6_10_mass_piecewise.toml",
-            "Figs 6.10–6.11 — 1-DOF, piecewise-constant k_e, unit steps",
-        ),
-        (
-            "scenarios/fig6_12_mass_exponential.toml",
-            "Figs 6.12–6.13 — 1-DOF, exponential k_e, one unit step",
-        ),
-        (
-            "scenarios/fig6_14_arm_exponential.toml",
-            "Figs 6.14–6.15 — arm, from 4500 N/m exponentially softer, 0.7 m step",
-        ),
-    ];
-    let res = compare_all(ctx, &mut s, &files, false)?;
-    for (caption, r) in &res {
-        let (b, text) = beats_both(r);
-        s.claims.push(claim(
-            &format!("{caption}: the adaptive hybrid beats both pure controllers (§6.2)."),
-            "The adaptive system follows the variation, with admittance-like accuracy when soft and impedance-like stability when stiff.",
-            text,
-            b,
-        ));
-    }
-    Ok(s)
-}
-
-/// 5. Robustness: outside the training range and increased uncertainty (figs 6.16–6.20).
-fn robustness(ctx: &Ctx) -> Result<Section> {
-    let mut s = Section {
-        id: "robustness".into(),
-        title: "5. Robustness".into(),
-        figures_of_thesis: "figs 6.16–6.20".into(),
-        text: "Conditions outside the training: a stiffness of 5000 N/m (trained up to 3210 N/m); and increased uncertainty — 1-DOF: delay 2.5 ms, m̂ = 0.7 kg, c_v = 2 N s/m, F_c = 4 N; arm: delay 3 ms, M̂ = 0.7 M, Ĵ = 0.7 J, c_v = 5, τ_c = 2 — at 10, 1200, 2600 and 3200 N/m. The best fixed n is searched for each condition (it knows the condition; the network does not).".into(),
-        ..Section::default()
-    };
-    let mut files: Vec<(String, String)> = vec![(
-        "scenarios/fig6_16_mass_ke5000.toml".into(),
-        "Fig. 6.16 — 1-DOF, k_e = 5000 N/m".into(),
-    )];
-    for (ke, fm, fa) in [
-        (10, "6_17", "6_19"),
-        (1200, "6_17", "6_19"),
-        (2600, "6_18", "6_20"),
-        (3200, "6_18", "6_20"),
-    ] {
-        files.push((
-            format!("scenarios/fig{fm}_mass_uncertain_ke{ke}.toml"),
-            format!(
-                "Fig. {} — 1-DOF, more uncertainty, k_e = {ke} N/m",
-                fm.replace('_', ".")
-            ),
-        ));
-        files.push((
-            format!("scenarios/fig{fa}_arm_uncertain_ke{ke}.toml"),
-            format!(
-                "Fig. {} — arm, more uncertainty, k_e = {ke} N/m",
-                fa.replace('_', ".")
-            ),
-        ));
-    }
-    let refs: Vec<(&str, &str)> = files
-        .iter()
-        .map(|(a, b)| (a.as_str(), b.as_str()))
-        .collect();
-    let res = compare_all(ctx, &mut s, &refs, true)?;
-    let (b, text) = beats_both(&res[0].1);
-    let ratio = ratio_to_best(&res[0].1).unwrap_or(f64::INFINITY);
-    s.claims.push(claim(
-        "1-DOF at 5000 N/m (outside the training range): the adaptive hybrid stays stable and beats both pure controllers (§6.3).",
-        "Good performance even outside the range; slightly worse than the best fixed n, only in the transient.",
-        format!("{text}; J_adaptive / J_best fixed n = {ratio:.2}"),
-        b,
-    ));
-    for plant in ["1-DOF", "arm"] {
-        let cases: Vec<&(String, Vec<RunResult>)> =
-            res[1..].iter().filter(|(c, _)| c.contains(plant)).collect();
-        let all: Vec<(bool, String)> = cases
-            .iter()
-            .map(|(c, r)| {
-                (
-                    beats_both(r).0,
-                    format!(
-                        "{}: {}",
-                        c.rsplit(", ").next().unwrap_or(c),
-                        beats_both(r).1
-                    ),
-                )
-            })
-            .collect();
-        let ratios: Vec<String> = cases
-            .iter()
-            .map(|(c, r)| {
-                format!(
-                    "{}: {:.2}",
-                    c.rsplit("k_e = ").next().unwrap_or(c),
-                    ratio_to_best(r).unwrap_or(f64::INFINITY)
-                )
-            })
-            .collect();
-        s.claims.push(claim(
-            &format!("{plant}, increased uncertainty: the adaptive hybrid beats both pure controllers at 10, 1200, 2600 and 3200 N/m (§6.3)."),
-            "Robust when conditions differ from the training; interpolates between impedance and admittance correctly.",
-            all.iter().map(|(_, t)| t.clone()).collect::<Vec<_>>().join("; "),
-            all.iter().all(|(b, _)| *b),
-        ));
-        let worst = cases
-            .iter()
-            .map(|(_, r)| ratio_to_best(r).unwrap_or(f64::INFINITY))
-            .fold(0.0f64, f64::max);
-        s.claims.push(claim(
-            &format!("{plant}, increased uncertainty: the adaptive hybrid performs similarly to the best fixed n — within a factor 2 in J (§6.3)."),
-            "Performance similar to the optimal fixed n solution; same settling time.",
-            format!("J_adaptive / J_best fixed n at {}", ratios.join(", ")),
-            worst <= 2.0,
-        ));
-    }
-    Ok(s)
-}
-
-/// 6. Specialised training at one known stiffness (fig 6.21).
-fn specialised(ctx: &Ctx) -> Result<Section> {
-    let mut s = Section {
-        id: "specialised".into(),
-        title: "6. Specialised training at a known stiffness".into(),
-        figures_of_thesis: "fig 6.21".into(),
-        text: "A network trained for one known stiffness, 1600 N/m (weights/mass_specialised_1600/weights.json), against the hybrid with the best fixed n for that stiffness and the network trained over the whole range.".into(),
-        ..Section::default()
-    };
-    let res = compare_all(
-        ctx,
-        &mut s,
-        &[(
-            "scenarios/fig6_21_mass_specialised_ke1600.toml",
-            "Fig. 6.21 — 1-DOF, k_e = 1600 N/m",
-        )],
-        true,
-    )?;
-    let r = &res[0].1;
-    let (a, b) = (
-        j_of(r, "adaptive (trained at 1600"),
-        j_of(r, "hybrid, best fixed"),
-    );
-    s.claims.push(claim(
-        "A network trained at the known stiffness (1600 N/m) beats the best fixed n there (§6.4).",
-        "The adaptive hybrid follows the reference better than the optimal fixed n.",
-        format!("specialised {}, best fixed n {}", fmt_j(a), fmt_j(b)),
-        lt(a, b),
-    ));
-    Ok(s)
-}
-
-/// 7. Generalisation to other command profiles (thesis §5.2.1).
-fn command_profiles(ctx: &Ctx) -> Result<Section> {
-    let mut s = Section {
-        id: "profiles".into(),
-        title: "7. Command profiles the policy was not trained on".into(),
-        figures_of_thesis: "§5.2.1 (no figure)".into(),
-        text: "The policies were trained on ±0.5 m steps. Here they face ramps, triangles, trapezoids and larger steps (1 m for the mass; 0.7 m for the arm, whose workspace ends near 1.2 m), at a soft (300 N/m) and a stiff (2500 N/m) environment.".into(),
-        ..Section::default()
-    };
-    let mut files = Vec::new();
-    for plant in ["mass", "arm"] {
-        for ke in [300, 2500] {
-            for p in ["ramp", "triangle", "trapezoid", "step1"] {
-                let label = if plant == "mass" { "1-DOF" } else { "arm" };
-                files.push((
-                    format!("scenarios/profile_{plant}_{p}_ke{ke}.toml"),
-                    format!("{label}, {p}, k_e = {ke} N/m"),
-                ));
-            }
-        }
-    }
-    let refs: Vec<(&str, &str)> = files
-        .iter()
-        .map(|(a, b)| (a.as_str(), b.as_str()))
-        .collect();
-    let res = compare_all(ctx, &mut s, &refs, true)?;
-    for plant in ["1-DOF", "arm"] {
-        let cases: Vec<&(String, Vec<RunResult>)> =
-            res.iter().filter(|(c, _)| c.starts_with(plant)).collect();
-        let ok: Vec<(bool, String)> = cases
-            .iter()
-            .map(|(c, r)| (beats_both(r).0, format!("{c}: {}", beats_both(r).1)))
-            .collect();
-        let held = ok.iter().filter(|(b, _)| *b).count();
-        s.claims.push(claim(
-            &format!("{plant}: the step-trained policy beats both pure controllers on ramp, triangle, trapezoid and larger-step commands (§5.2.1)."),
-            "Training with steps generalises to ramps, triangles and trapezoids.",
-            format!("{held} of {} cases: {}", ok.len(), ok.iter().map(|(_, t)| t.clone()).collect::<Vec<_>>().join("; ")),
-            held == ok.len(),
-        ));
-    }
-    Ok(s)
-}
-
-/// Runs `impadm stability` for one plant into `<section>/stability_<plant>/` and returns its
-/// `summary.json`. Quick mode writes a coarse config of its own.
-fn stability_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<serde_json::Value> {
-    let dir = ctx.section_dir(section)?.join(format!("stability_{plant}"));
-    let config = if ctx.quick {
-        let (setup, stiff) = match plant {
-            "mass" => (
-                "plant = \"mass\"\nmass = { viscous = 0.0, coulomb = 0.0 }",
-                "{ from = 500, to = 10000, step = 500, include = [3200] }",
-            ),
-            _ => (
-                "plant = \"arm\"\narm = { viscous = 0.0, coulomb = 0.0 }",
-                "{ from = 1000, to = 10000, step = 1500, include = [3200] }",
-            ),
-        };
-        let text = format!(
-            "title = \"{plant}, quick grid\"\n[setup]\n{setup}\n[grid]\nstiffness = {stiff}\nduty = \"grid\"\nperiods = [0.01, 0.02, 0.04]\ndelays = [0.0, 0.002]\n"
-        );
-        let p = ctx
-            .section_dir(section)?
-            .join(format!("stability_{plant}_quick.toml"));
-        std::fs::write(&p, text)?;
-        p
-    } else {
-        ctx.data(&format!("configs/stability_{plant}.toml"))
-    };
-    crate::stability::run(&crate::stability::Args {
-        config,
-        out: Some(dir.clone()),
-        threads: None,
-        quiet: true,
-    })?;
-    Ok(serde_json::from_str(&std::fs::read_to_string(
-        dir.join("summary.json"),
-    )?)?)
-}
-
-/// The map of `summary` for period `period` and delay `delay`.
-fn stability_map(
-    summary: &serde_json::Value,
-    period: f64,
-    delay: f64,
-) -> Option<&serde_json::Value> {
-    summary["maps"].as_array()?.iter().find(|m| {
-        (m["period"].as_f64().unwrap_or(-1.0) - period).abs() < 1e-12
-            && (m["delay"].as_f64().unwrap_or(-1.0) - delay).abs() < 1e-12
-    })
-}
-
-/// 8. Stability maps of the switched system (SPEC §9 item 7; thesis §2.6.2, §4.2).
-fn stability_maps(ctx: &Ctx) -> Result<Section> {
-    let id = "stability";
-    let mut s = Section {
-        id: id.into(),
-        title: "8. Stability of the switched system".into(),
-        figures_of_thesis: "§2.6.2 (statements attributed to Ott et al.), §4.2 eq 4.6; no figure".into(),
-        text: "With friction and noise off and a fixed n, the closed loop over one switching period is a linear map of its complete state (plant, the force sensor's delay line, the admittance model); its spectral radius ρ decides stability. `impadm stability` computes it from the simulator's own step code — exactly for the mass, linearised about its steady state for the arm — over stiffness, n, the switching period δ and the force delay. The heat maps show ρ per period with the ρ = 1 contour; the curves show the largest n stable from 0 upwards. docs/stability.md has the method, the tables and eq 4.6's (delay-free, continuous-time) comparison.".into(),
-        ..Section::default()
-    };
-    for plant in ["mass", "arm"] {
-        let label = if plant == "mass" { "1-DOF" } else { "arm" };
-        let summary = stability_plant(ctx, id, plant)?;
-        s.figures.push(FigureRef {
-            svg: format!("{id}/stability_{plant}/max_stable_duty.svg"),
-            png: format!("{id}/stability_{plant}/max_stable_duty.png"),
-            caption: format!("{label}: largest stable n per stiffness, per δ and T_d"),
-        });
-        for delay in [0.0, 0.002] {
-            let ms = (delay * 1e3) as u32;
-            s.figures.push(FigureRef {
-                svg: format!("{id}/stability_{plant}/rho_period20ms_delay{ms}ms.svg"),
-                png: format!("{id}/stability_{plant}/rho_period20ms_delay{ms}ms.png"),
-                caption: format!("{label}: ρ per period over (k_e, n), δ = 20 ms, T_d = {ms} ms"),
-            });
-        }
-        let periods: Vec<f64> = if ctx.quick {
-            vec![0.01, 0.02, 0.04]
-        } else {
-            vec![0.005, 0.01, 0.02, 0.04]
-        };
-        // The duty grid is 1/P, finer for longer periods: compare the stable share of each map.
-        let shares: Vec<f64> = periods
-            .iter()
-            .map(|&p| {
-                stability_map(&summary, p, 0.002).map_or(0.0, |m| {
-                    m["stable_points"].as_f64().unwrap_or(0.0)
-                        / m["points"].as_f64().unwrap_or(1.0).max(1.0)
-                })
-            })
-            .collect();
-        s.claims.push(claim(
-            &format!("{label}: the stable region shrinks as the switching period δ grows (§2.6.2, after Ott et al.)."),
-            "The stability region of the system decreases as δ increases.",
-            format!(
-                "stable share of the (k_e, n) grid at T_d = 2 ms for δ = {}: {}",
-                periods.iter().map(|p| format!("{:.0} ms", p * 1e3)).collect::<Vec<_>>().join(", "),
-                shares.iter().map(|x| format!("{:.1} %", 100.0 * x)).collect::<Vec<_>>().join(", ")
-            ),
-            shares.windows(2).all(|w| w[1] <= w[0] + 1e-12) && shares.first() > shares.last(),
-        ));
-        let m = stability_map(&summary, 0.02, 0.002);
-        let first: Vec<(f64, Option<f64>)> = m
-            .and_then(|m| m["first_unstable_stiffness"].as_array())
-            .map(|a| {
-                a.iter()
-                    .map(|x| {
-                        (
-                            x["duty"].as_f64().unwrap_or(f64::NAN),
-                            x["stiffness"].as_f64(),
-                        )
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
-        let at_one = first
-            .iter()
-            .find(|(n, _)| (*n - 1.0).abs() < 1e-9)
-            .and_then(|x| x.1);
-        let earliest = first.iter().all(|(_, k)| match (k, at_one) {
-            (Some(k), Some(k1)) => *k >= k1,
-            (None, _) => true,
-            (Some(_), None) => false,
-        });
-        s.claims.push(claim(
-            &format!("{label}: instabilities appear in stiff environments with n close to 1: n = 1 is the first duty to lose stability as k_e rises (§2.6.2)."),
-            "Instabilities can occur in very stiff environments with n close to one.",
-            format!(
-                "δ = 20 ms, T_d = 2 ms: first unstable k_e — n = 1: {}; n = 0: {}",
-                at_one.map_or("none on the grid".into(), |k| format!("{k} N/m")),
-                first.first().and_then(|x| x.1).map_or("none on the grid".into(), |k| format!("{k} N/m"))
-            ),
-            at_one.is_some() && earliest,
-        ));
-        let at3200 = m
-            .and_then(|m| m["max_stable_duty"].as_array())
-            .and_then(|a| {
-                a.iter()
-                    .find(|x| (x["stiffness"].as_f64().unwrap_or(0.0) - 3200.0).abs() < 1e-9)
-            })
-            .and_then(|x| x["duty"].as_f64());
-        s.claims.push(claim(
-            &format!("{label}: with δ = 20 ms and the 2 ms delay every n is stable up to 3200 N/m, the top of the training range (§2.7)."),
-            "Taking into account the stability analysis results, the selected value for δ is 20 ms.",
-            format!("largest stable n at 3200 N/m: {}", at3200.map_or("—".into(), |n| format!("{n:.2}"))),
-            at3200.is_some_and(|n| n >= 1.0 - 1e-9),
-        ));
-    }
-    Ok(s)
 }
 
 /// The nominal parameters of both plants.

@@ -2,7 +2,15 @@
 //! report with the thesis's stated outcome next to what we measure.
 
 mod experiments;
+mod fresh_seeds;
+mod heldout;
+mod profiles;
 mod report;
+mod robustness;
+mod specialised;
+mod stability_maps;
+mod trained;
+mod varying;
 
 use crate::output::Staging;
 use anyhow::{Context, Result, bail};
@@ -22,15 +30,16 @@ pub struct Args {
     /// Coarse grids and short runs: every section, in well under a minute (what the tests run).
     #[arg(long)]
     pub quick: bool,
-    /// Retrain the policies the experiments use (the 1-DOF and 2-DOF networks and the
-    /// specialised 1600 N/m one, from `configs/<name>.toml`) instead of loading the shipped
-    /// weights, and run every experiment with the new ones. Adds about a minute on 2 cores
-    /// with AVX-512 (2.5 minutes without); with `--quick`, each training is cut to 2 generations of
+    /// Retrain the policies the experiments use (`weights/mass` from `configs/mass.toml`, the
+    /// thesis-procedure networks and the specialised 1600 N/m one, from `configs/<name>.toml`)
+    /// instead of loading the shipped weights, and run every experiment with the new ones. Adds
+    /// about 10 minutes on 2 cores (most of it `configs/mass.toml`: 47 stiffnesses × 4 noise
+    /// draws); with `--quick`, each training is cut to 2 generations of
     /// 10 (a check of the pipeline, not a usable policy). The new weights, logs and the copies
     /// of the scenarios that use them are kept in `DIR/retrained/`.
     #[arg(long)]
     pub retrain: bool,
-    /// Run only these sections (comma-separated ids: fixed, optimal, trained, varying,
+    /// Run only these sections (comma-separated ids: fixed, optimal, trained, heldout, varying,
     /// robustness, specialised, profiles, stability).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,
@@ -117,12 +126,18 @@ fn utc_now() -> String {
     )
 }
 
-/// The shipped weights folders the experiments' scenarios load, each trained by
-/// `configs/<name>.toml`.
-const TRAINED: [(&str, PlantKind); 3] = [
-    ("mass_budget", PlantKind::Mass),
-    ("mass_specialised_1600", PlantKind::Mass),
-    ("arm_table_5_4", PlantKind::Arm),
+/// The shipped weights folders the experiments' scenarios load, and the `configs/<name>.toml`
+/// that trains each (`weights/arm` is, for now, the thesis procedure's network: docs/TRAINING.md).
+const TRAINED: [(&str, &str, PlantKind); 5] = [
+    ("mass", "mass", PlantKind::Mass),
+    ("arm", "arm_table_5_4", PlantKind::Arm),
+    ("mass_budget", "mass_budget", PlantKind::Mass),
+    (
+        "mass_specialised_1600",
+        "mass_specialised_1600",
+        PlantKind::Mass,
+    ),
+    ("arm_table_5_4", "arm_table_5_4", PlantKind::Arm),
 ];
 
 /// Copies the folder `from` into `to` (created), recursively.
@@ -153,8 +168,8 @@ fn retrain(data: &Path, root: &Path, quick: bool, quiet: bool) -> Result<(PathBu
         copy_dir(&data.join(sub), &view.join(sub))?;
     }
     let mut lines = Vec::new();
-    for (name, plant) in TRAINED {
-        let mut config = data.join("configs").join(format!("{name}.toml"));
+    for (name, config_name, plant) in TRAINED {
+        let mut config = data.join("configs").join(format!("{config_name}.toml"));
         if quick {
             let text = std::fs::read_to_string(&config)
                 .with_context(|| format!("cannot read {}", config.display()))?;
@@ -229,7 +244,7 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         (
             shipped.clone(),
-            "shipped weights in weights/ (see their provenance)".to_string(),
+            "shipped weights: weights/mass (recommended: several noise draws per run, normalised costs, chosen on a validation seed; configs/mass.toml) and weights/arm (for now a copy of the thesis-procedure network weights/arm_table_5_4: the recommended protocol did worse on the arm, docs/TRAINING.md) for the figure-6 scenarios; weights/mass_budget (thesis procedure, one noise draw per run, the best of 5 GA seeds on its training noise: F = 1.325e-5, median seed 1.56e-5) and weights/arm_table_5_4 (thesis procedure, one seed) for comparison in section 3a; weights/mass_specialised_1600 for fig 6.21. Every figure and claim of sections 3–7 is on noise seeds 1001 … 1010, which no training or validation used".to_string(),
         )
     };
     let ctx = Ctx {
