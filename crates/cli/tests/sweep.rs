@@ -234,12 +234,12 @@ fn the_arm_sweeps_too() {
     let costs: Vec<&str> = p
         .lines()
         .skip(1)
-        .map(|l| l.split(',').nth(3).unwrap())
+        .map(|l| l.split(',').nth(4).unwrap())
         .collect();
     let downs: Vec<&str> = p
         .lines()
         .skip(1)
-        .map(|l| l.split(',').nth(4).unwrap())
+        .map(|l| l.split(',').nth(5).unwrap())
         .collect();
     assert!(costs[0] != costs[1] && costs[1] != costs[2], "{p}");
     assert!(downs[0] == downs[1] && downs[1] == downs[2], "{p}");
@@ -280,34 +280,37 @@ fn the_shipped_maps_are_the_sweeps_optimum() {
 fn unstable_points_cost_inf_and_stay_out_of_the_map() {
     let tmp = tempfile::tempdir().unwrap();
     let s = scenario("sweep_mass_steps.toml");
-    // With a bound of 0.46 m, admittance's overshoot at 10 N/m (x ≈ 0.47 m) counts as divergence.
-    let bound = ["--set", "divergence_bound=0.46"];
+    // Against a 1e5 N/m wall admittance diverges and impedance converges. (A divergence bound
+    // below the step no longer singles out admittance: the reference itself crosses it.)
     let out = tmp.path().join("a");
     let grid = [
         "--grid",
-        "environment.stiffness=10,3200",
+        "environment.stiffness=100000,3200",
         "--grid",
         "controller.duty=0,1",
     ];
-    sweep_ok(&s, &out, &[&grid[..], &bound].concat());
+    sweep_ok(&s, &out, &grid);
     let points = read(&out.join("points.csv"));
-    let row = points.lines().find(|l| l.starts_with("10,1,")).unwrap();
-    assert_eq!(row, "10,1,inf,false,inf,inf", "{points}");
+    let row = points.lines().find(|l| l.starts_with("100000,1,")).unwrap();
+    assert_eq!(
+        row, "100000,1,inf,false,diverged,inf,inf,diverged,diverged",
+        "{points}"
+    );
     assert_eq!(
         optimal_rows(&out)
             .iter()
             .map(|r| (r.0, r.1))
             .collect::<Vec<_>>(),
-        vec![(10.0, 0.0), (3200.0, 0.0)]
+        vec![(3200.0, 0.0), (100000.0, 0.0)]
     );
     let out = tmp.path().join("b");
     let grid = [
         "--grid",
-        "environment.stiffness=10,3200",
+        "environment.stiffness=100000,3200",
         "--grid",
         "controller.duty=1",
     ];
-    sweep_ok(&s, &out, &[&grid[..], &bound].concat());
+    sweep_ok(&s, &out, &grid);
     assert_eq!(
         optimal_rows(&out).iter().map(|r| r.0).collect::<Vec<_>>(),
         vec![3200.0]
@@ -316,7 +319,7 @@ fn unstable_points_cost_inf_and_stay_out_of_the_map() {
     assert_eq!(s["unstable_points"], 1, "{s}");
     assert_eq!(
         s["optimal"]["stiffnesses_without_a_stable_duty"],
-        serde_json::json!([10.0]),
+        serde_json::json!([100000.0]),
         "{s}"
     );
     assert!(out.join("cost_map.png").exists());

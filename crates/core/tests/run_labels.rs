@@ -115,7 +115,10 @@ fn a_diverging_reference_ends_the_run_with_a_reference_fault_not_a_nan_cost() {
         let Some(Fault::Reference { time, position }) = o.fault else {
             panic!("not a reference fault: {o:?}")
         };
-        assert!(time < 0.01 && !(position.abs() <= 10.0), "{o:?}");
+        assert!(
+            time < 0.01 && (position.is_nan() || position.abs() > 10.0),
+            "{o:?}"
+        );
         assert!(o.fault.unwrap().to_string().contains("reference"), "{o:?}");
         assert!(o.max_abs_error.is_finite(), "{o:?}");
     }
