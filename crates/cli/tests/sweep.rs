@@ -406,6 +406,40 @@ fn bad_grids_fail_cleanly_without_output() {
     fails(&s, &[], &["--grid"]);
 }
 
+/// Issue 11 item 3: grid values equal as numbers but written differently ran every point and
+/// then failed in the plot, losing every result. They are refused before anything runs, naming
+/// the axis and the repeated value as written.
+#[test]
+fn grid_values_equal_as_numbers_are_refused_before_anything_runs() {
+    let s = scenario("sweep_mass_steps.toml");
+    fails(
+        &s,
+        &[
+            "--grid",
+            "environment.stiffness=10,1500",
+            "--grid",
+            "controller.duty=0,0.5,0.50,1",
+        ],
+        &[
+            "--grid controller.duty=0,0.5,0.50,1",
+            "`0.50` is the same value as `0.5`",
+        ],
+    );
+    fails(
+        &s,
+        &[
+            "--grid",
+            "environment.stiffness=10,10.0,1500",
+            "--grid",
+            "controller.duty=0:1:0.5",
+        ],
+        &[
+            "--grid environment.stiffness=10,10.0,1500",
+            "`10.0` is the same value as `10`",
+        ],
+    );
+}
+
 /// "An invalid value at a grid point fails before anything runs, naming the point."
 #[test]
 fn an_invalid_value_at_a_grid_point_fails_before_anything_runs() {

@@ -46,6 +46,20 @@ impl Axis {
         } else {
             range(spec).map_err(bad)?
         };
+        // Compared as values, so `0.5` and `0.50` or `10` and `10.0` are one point: a repeated
+        // point would run twice and leave the cost map with two rows for one value.
+        for (i, v) in values.iter().enumerate() {
+            if let Some(j) = values[..i].iter().position(|w| same_value(v, w)) {
+                return Err(bad(if labels[i] == labels[j] {
+                    format!("the value `{}` is listed twice", labels[i])
+                } else {
+                    format!(
+                        "`{}` is the same value as `{}` before it; give each value once",
+                        labels[i], labels[j]
+                    )
+                }));
+            }
+        }
         Ok(Self {
             arg: arg.to_string(),
             key: key.to_string(),
@@ -93,16 +107,28 @@ impl Axis {
     }
 }
 
-/// `v1,v2,…`: each item a TOML value (or a bare string), all distinct.
+/// Whether two grid values are the same point: numbers compared as numbers (an integer and a
+/// float too), anything else as TOML values.
+#[allow(clippy::float_cmp)] // the same number, exactly: 0.5 and 0.50 parse to one f64
+fn same_value(a: &Value, b: &Value) -> bool {
+    let num = |v: &Value| match v {
+        Value::Integer(i) => Some(*i as f64),
+        Value::Float(f) => Some(*f),
+        _ => None,
+    };
+    match (num(a), num(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// `v1,v2,…`: each item a TOML value (or a bare string); [`Axis::parse`] checks they differ.
 fn list(key: &str, spec: &str) -> Result<(Vec<Value>, Vec<String>), String> {
     let mut values = Vec::new();
     let mut labels: Vec<String> = Vec::new();
     for item in spec.split(',').map(str::trim) {
         if item.is_empty() {
             return Err(format!("an empty value in the list; {EXPECTED}"));
-        }
-        if labels.iter().any(|l| l == item) {
-            return Err(format!("the value `{item}` is listed twice"));
         }
         let o = Override::parse(&format!("{key}={item}")).map_err(|e| e.to_string())?;
         values.push(o.value);
@@ -310,6 +336,24 @@ mod tests {
             ("controller.duty=0:1:1e-9", "at most"),
             ("controller.duty=0.1,,0.2", "empty value"),
             ("controller.duty=0.1,0.1", "listed twice"),
+            // Equal as numbers, written differently: refused naming the value as written.
+            (
+                "controller.duty=0,0.5,0.50,1",
+                "`0.50` is the same value as `0.5`",
+            ),
+            (
+                "environment.stiffness=10,10.0,1500",
+                "`10.0` is the same value as `10`",
+            ),
+            (
+                "environment.stiffness=1e1,10",
+                "`10` is the same value as `1e1`",
+            ),
+            ("controller.duty=0,-0", "`-0` is the same value as `0`"),
+            (
+                "controller.kind=impedance,\"impedance\"",
+                "the same value as `impedance`",
+            ),
             ("controller..duty=0:1:0.1", "empty component"),
         ] {
             let e = Axis::parse(arg).unwrap_err().to_string();
