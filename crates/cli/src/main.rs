@@ -19,6 +19,14 @@ use std::process::ExitCode;
 /// inner position servo), with duty cycle n (the admittance share of each period). impadm
 /// reproduces the experiments of the source thesis (Ott, Mukherjee & Nakamura's hybrid, made
 /// adaptive with a neural network) on a 1-DOF mass and a 2-link arm. Units are SI throughout.
+///
+/// Output folders: a command writes its folder complete beside the target and then replaces
+/// the target as a whole (printing `replaced the earlier output in DIR …`), so no file of an
+/// earlier run stays beside the new ones. It replaces only an empty folder or impadm's own
+/// output (marked by the file `.impadm-output`, which lists what impadm wrote); a folder with
+/// anything else in it is refused, naming the entry, and left as it is. While a command runs,
+/// its output is locked (`.<name>.impadm-lock` beside it): a second impadm run into the same
+/// folder is refused.
 #[derive(Parser, Debug)]
 #[command(name = "impadm", version, about, long_about, propagate_version = true)]
 struct Cli {
@@ -33,8 +41,8 @@ enum Command {
     /// Writes into DIR (default `results/<scenario name>`): `scenario.resolved.toml` (every value
     /// used, loadable again), `trace.csv` (one row per run and controller sample), `summary.json`
     /// (cost J = ½∫(x − x_r)² dt per run, or null if the run diverged) and `error.png` /
-    /// `error.svg` (the deviation from the ideal trajectory, all runs overlaid). Output is staged
-    /// and moved into DIR only when complete.
+    /// `error.svg` (the deviation from the ideal trajectory, all runs overlaid). DIR is replaced
+    /// as a whole when the output is complete (see `impadm --help`).
     Simulate(simulate::Args),
     /// Run a scenario over a grid of key values, in parallel; find the optimal fixed n.
     ///
@@ -69,8 +77,8 @@ enum Command {
     /// mass, the linearisation point for the arm), `summary.json` (per δ and T_d: the largest
     /// stable n per stiffness, the first unstable stiffness per n), `stability.resolved.toml`,
     /// a heat map of ρ over (k_e, n) with the ρ = 1 contour per δ and T_d
-    /// (`rho_period<δ>ms_delay<T_d>ms.png/.svg`) and `max_stable_duty.png/.svg`. Output is
-    /// staged and moved into DIR only when complete.
+    /// (`rho_period<δ>ms_delay<T_d>ms.png/.svg`) and `max_stable_duty.png/.svg`. DIR is
+    /// replaced as a whole when the output is complete (see `impadm --help`).
     Stability(stability::Args),
     /// Train the neural duty-cycle policy (GA with MATLAB `ga` semantics, or CMA-ES).
     ///

@@ -94,27 +94,45 @@ pub fn run(args: &Args) -> Result<()> {
         .iter()
         .map(|p| load_scenario(p, &args.set))
         .collect::<Result<Vec<_>>>()?;
-    let several = args.scenarios.len() > 1;
-    for (path, scenario) in args.scenarios.iter().zip(&scenarios) {
-        let stem = path
-            .file_stem()
-            .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
-        let out = match (&args.out, several) {
-            (Some(dir), false) => dir.clone(),
-            (Some(dir), true) => dir.join(&stem),
-            (None, _) => PathBuf::from("results").join(&stem),
-        };
+    let outs = output_folders(&args.scenarios, args.out.as_deref())?;
+    // Every output folder is locked and checked (absent, empty or impadm's) before anything
+    // runs.
+    let stagings = outs
+        .iter()
+        .map(|out| Staging::new(out, "simulate"))
+        .collect::<Result<Vec<_>>>()?;
+    for ((path, scenario), staging) in args.scenarios.iter().zip(&scenarios).zip(stagings) {
         let results = run_all(scenario)?;
-        let title = scenario.title.clone().unwrap_or(stem);
-        let staging = Staging::new(&out)?;
+        let title = scenario.title.clone().unwrap_or_else(|| stem(path));
         write_outputs(staging.dir(), path, scenario, &results, &title)?;
-        let dir = staging.commit()?;
+        let done = staging.commit()?;
         if !args.quiet {
             print_table(&title, &results);
-            println!("wrote {}\n", dir.display());
+            done.announce();
+            println!("wrote {}\n", done.dir.display());
         }
     }
     Ok(())
+}
+
+/// A scenario file's stem, which names its output folder.
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The output folder of each scenario: `out` for one, `<out>/<file stem>` for several, or
+/// `results/<file stem>`.
+fn output_folders(scenarios: &[PathBuf], out: Option<&Path>) -> Result<Vec<PathBuf>> {
+    let several = scenarios.len() > 1;
+    Ok(scenarios
+        .iter()
+        .map(|path| match (out, several) {
+            (Some(dir), false) => dir.to_path_buf(),
+            (Some(dir), true) => dir.join(stem(path)),
+            (None, _) => PathBuf::from("results").join(stem(path)),
+        })
+        .collect())
 }
 
 /// Writes the resolved scenario, the trace, the summary and the plots into the folder `dir`.

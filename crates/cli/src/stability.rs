@@ -77,6 +77,8 @@ pub fn run(args: &Args) -> Result<()> {
         .build()
         .context("cannot start the worker threads")?;
     let points = config.points();
+    // The output folder is locked and checked before the grid runs.
+    let staging = Staging::new(&out, "stability")?;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -93,9 +95,8 @@ pub fn run(args: &Args) -> Result<()> {
     let rows = pool.install(|| compute(&config, &|| bar.inc(1)))?;
     bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
-    let staging = Staging::new(&out)?;
     write_outputs(&staging, path, &config, &title, &rows)?;
-    let dir = staging.commit()?;
+    let done = staging.commit()?;
     if !args.quiet {
         print!("{}", table(&title, &config, &rows));
         println!(
@@ -103,7 +104,8 @@ pub fn run(args: &Args) -> Result<()> {
             points as f64 / seconds,
             pool.current_num_threads()
         );
-        println!("wrote {}", dir.display());
+        done.announce();
+        println!("wrote {}", done.dir.display());
     }
     Ok(())
 }

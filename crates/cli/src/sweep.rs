@@ -161,6 +161,15 @@ pub fn run(args: &Args) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     check_duty_axis(&grid, &points[0])?;
     let run_names = run_names(&points);
+    let stem = path
+        .file_stem()
+        .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned());
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&stem));
+    // The output folder is locked and checked before anything runs.
+    let staging = Staging::new(&out, "sweep")?;
 
     // Simulate in parallel; each run's noise comes from its own seed, not from thread order.
     let bar = if args.quiet {
@@ -189,14 +198,7 @@ pub fn run(args: &Args) -> Result<()> {
         .map(|(i, r)| r.with_context(|| format!("at grid point {} ({})", i + 1, grid.describe(i))))
         .collect::<Result<Vec<_>>>()?;
 
-    let stem = path
-        .file_stem()
-        .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned());
     let title = points[0].title.clone().unwrap_or_else(|| stem.clone());
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&stem));
     let optimum = stiffness_duty(&grid, &results);
     let runs = results.len() * run_names.len();
     let summary = Summary {
@@ -245,7 +247,6 @@ pub fn run(args: &Args) -> Result<()> {
         }),
     };
 
-    let staging = Staging::new(&out)?;
     staging.write("points.csv", points_csv(&grid, &run_names, &results))?;
     if let Some((map, rows, _)) = &optimum {
         if !rows.is_empty() {
@@ -273,10 +274,11 @@ pub fn run(args: &Args) -> Result<()> {
         "summary.json",
         serde_json::to_string_pretty(&summary)? + "\n",
     )?;
-    let dir = staging.commit()?;
+    let done = staging.commit()?;
     if !args.quiet {
         print_report(&summary, optimum.as_ref().map(|(_, r, n)| (&r[..], &n[..])));
-        println!("wrote {}", dir.display());
+        done.announce();
+        println!("wrote {}", done.dir.display());
     }
     Ok(())
 }

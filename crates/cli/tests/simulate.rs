@@ -62,13 +62,165 @@ fn writes_trace_summary_resolved_scenario_and_plots() {
         .unwrap();
     assert!(st.success());
     assert_eq!(summary(&again)["runs"], s["runs"]);
-    // No staging folder is left behind.
+    // No staging folder is left behind, inside or beside: only impadm's marker is hidden.
+    assert_eq!(hidden(&out), vec![".impadm-output"]);
+    assert!(hidden(tmp.path()).is_empty(), "{:?}", hidden(tmp.path()));
+}
+
+/// The hidden entries of a folder.
+fn hidden(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    v.sort();
+    v
+}
+
+fn simulate(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    impadm().arg("simulate").args(args).output().unwrap()
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Issue 11 item 4a: an arm run's joints.png stayed beside the mass results written after it.
+/// The new output replaces the folder as a whole, and says so.
+#[test]
+fn an_earlier_runs_files_do_not_survive_beside_a_new_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let arm = scenarios().join("fig3_2_arm_ke10.toml");
+    let o = simulate(&[
+        arm.as_os_str(),
+        "--set".as_ref(),
+        "duration=0.2".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("joints.png").is_file());
+    let mass = scenarios().join("fig2_11_mass_ke1300.toml");
+    let o = simulate(&[mass.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        std::fs::read_dir(&out).unwrap().all(|e| !e
-            .unwrap()
-            .file_name()
-            .to_string_lossy()
-            .starts_with('.'))
+        !out.join("joints.png").exists() && !out.join("joints.svg").exists(),
+        "the arm's joint plot survived the mass run"
+    );
+    assert!(out.join("error.png").is_file());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(&format!(
+            "replaced the earlier output in {} (impadm simulate,",
+            out.display()
+        )),
+        "{stdout}"
+    );
+    assert_eq!(hidden(tmp.path()), Vec::<String>::new());
+}
+
+/// Issue 11 item 4c: a user's folder `trace.csv/` inside the output folder was deleted
+/// recursively without a word. A folder impadm did not write is refused and left as it was.
+#[test]
+fn a_folder_impadm_did_not_write_is_refused_and_kept() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mass = scenarios().join("fig2_11_mass_ke1300.toml");
+    let out = tmp.path().join("out");
+    std::fs::create_dir_all(out.join("trace.csv")).unwrap();
+    std::fs::write(out.join("trace.csv/notes.txt"), "mine").unwrap();
+    let o = simulate(&[
+        mass.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert!(!o.status.success(), "the user's folder was replaced");
+    let e = stderr(&o);
+    assert!(
+        e.contains(&out.join("trace.csv").display().to_string()) && e.contains("--out"),
+        "{e}"
+    );
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("trace.csv/notes.txt")).unwrap(),
+        "mine"
+    );
+    // Nor is a folder of the user's own files, nor a file the user added to impadm's output.
+    let mine = tmp.path().join("mine");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("thesis.tex"), "mine").unwrap();
+    let o = simulate(&[
+        mass.as_os_str(),
+        "--out".as_ref(),
+        mine.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains(&mine.join("thesis.tex").display().to_string()));
+    assert!(mine.join("thesis.tex").is_file() && !mine.join("trace.csv").exists());
+    let ours = tmp.path().join("ours");
+    let o = simulate(&[
+        mass.as_os_str(),
+        "--out".as_ref(),
+        ours.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(ours.join("notes.txt"), "mine").unwrap();
+    let o = simulate(&[
+        mass.as_os_str(),
+        "--out".as_ref(),
+        ours.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains(&ours.join("notes.txt").display().to_string()) && e.contains("did not write"),
+        "{e}"
+    );
+    assert!(ours.join("notes.txt").is_file() && ours.join("trace.csv").is_file());
+}
+
+/// Issue 11 item 2, for simulate: an output folder another impadm run holds (its lock file
+/// `.<name>.impadm-lock` beside it is locked) is refused, naming it.
+#[test]
+fn a_folder_in_use_by_another_run_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let lock = std::fs::File::create(tmp.path().join(".out.impadm-lock")).unwrap();
+    lock.try_lock().unwrap();
+    let mass = scenarios().join("fig2_11_mass_ke1300.toml");
+    let o = simulate(&[
+        mass.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert!(!o.status.success(), "ran while the folder was locked");
+    let e = stderr(&o);
+    assert!(
+        e.contains(&format!(
+            "{} is in use by another impadm run",
+            out.display()
+        )),
+        "{e}"
+    );
+    assert!(!out.exists());
+    drop(lock);
+    let o = simulate(&[
+        mass.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert!(
+        o.status.success(),
+        "a released lock is free: {}",
+        stderr(&o)
     );
 }
 

@@ -91,7 +91,8 @@ fn mass_grid_writes_every_output_and_matches_the_core_bit_for_bit() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.stdout.is_empty(), "-q printed {:?}", o.stdout);
     let mut want = vec![
-        "max_stable_duty.png".to_string(),
+        ".impadm-output".to_string(), // impadm's marker: the folder may be replaced
+        "max_stable_duty.png".into(),
         "max_stable_duty.svg".into(),
         "rho.csv".into(),
         "stability.resolved.toml".into(),

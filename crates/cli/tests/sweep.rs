@@ -133,12 +133,62 @@ fn writes_points_summary_optimal_map_and_plots() {
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
         assert!(read(&out.join(format!("{name}.svg"))).starts_with("<svg"));
     }
-    let hidden: Vec<_> = std::fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
-        .collect();
-    assert!(hidden.is_empty(), "staging left behind: {hidden:?}");
+    // Nothing hidden but impadm's marker inside, nothing at all beside.
+    let hidden = |dir: &Path| -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with('.'))
+            .collect()
+    };
+    assert_eq!(hidden(&out), vec![".impadm-output"], "staging left behind");
+    assert!(hidden(tmp.path()).is_empty(), "{:?}", hidden(tmp.path()));
+}
+
+/// Issue 11 item 4a: a sweep without a duty axis left the earlier sweep's optimal.csv (which a
+/// map policy would then read) and its plots beside its own points.csv.
+#[test]
+fn a_sweep_replaces_the_earlier_sweeps_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("sweep");
+    let s = scenario("sweep_mass_steps.toml");
+    sweep_ok(
+        &s,
+        &out,
+        &[
+            "--grid",
+            "environment.stiffness=10,1500",
+            "--grid",
+            "controller.duty=0,1",
+        ],
+    );
+    assert!(out.join("optimal.csv").is_file());
+    let o = impadm()
+        .arg("sweep")
+        .arg(&s)
+        .arg("--out")
+        .arg(&out)
+        .args(["--grid", "runs.up.seed=1,2"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "optimal.csv",
+        "cost_map.png",
+        "cost_map.svg",
+        "optimal_duty.png",
+    ] {
+        assert!(!out.join(f).exists(), "the earlier sweep's {f} survived");
+    }
+    assert!(read(&out.join("points.csv")).starts_with("runs.up.seed,"));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(&format!(
+            "replaced the earlier output in {} (impadm sweep,",
+            out.display()
+        )),
+        "{stdout}"
+    );
 }
 
 /// SPEC §2: "the same seed gives the same run bit for bit, on any thread count".

@@ -218,7 +218,7 @@ pub fn run(args: &Args) -> Result<()> {
         list.retain(|e| args.only.iter().any(|id| id == e.0));
     }
     let shipped = find_data(args.data.as_deref())?;
-    let staging = Staging::new(&args.out)?;
+    let staging = Staging::new(&args.out, "reproduce")?;
     let started = Instant::now();
     let (data, policies) = if args.retrain {
         let (view, lines) = retrain(&shipped, staging.dir(), args.quick, args.quiet)?;
@@ -284,8 +284,10 @@ pub fn run(args: &Args) -> Result<()> {
         serde_json::to_string_pretty(&report)? + "\n",
     )
     .context("cannot write report.json")?;
-    let dir = staging.commit()?;
+    let done = staging.commit()?;
+    let dir = done.dir.clone();
     if !args.quiet {
+        done.announce();
         let total: usize = report.sections.iter().map(|s| s.claims.len()).sum();
         let held = report
             .sections
