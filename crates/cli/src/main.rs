@@ -87,7 +87,10 @@ enum Command {
     /// `checkpoint.json` (replaced atomically every generation), and at the end `weights.json`
     /// (with provenance), `evaluation.json` and `convergence.png`/`.svg`. Ctrl-C or a kill
     /// loses at most the generation in progress: `--resume DIR` continues to the result an
-    /// uninterrupted run gives. See docs/TRAINING.md and the presets in configs/.
+    /// uninterrupted run gives. A new training replaces DIR as a whole at its start (see
+    /// `impadm --help`; a folder holding a checkpoint is refused), and DIR stays locked until
+    /// the training ends, so a second training or `--resume` into it is refused meanwhile. See
+    /// docs/TRAINING.md and the presets in configs/.
     ///
     /// The fitness kernels use AVX-512 where the CPU has it, with the same results as the
     /// portable code; `IMPADM_SIMD=portable` (or `avx512`, default `auto`) forces a path.

@@ -439,8 +439,9 @@ pub struct Staging {
     name: OsString,
     dir: PathBuf,
     command: &'static str,
-    /// Held from creation to the end of the commit.
-    _lock: OutputLock,
+    /// Files the command writes into the destination after the commit (train).
+    expected: Vec<String>,
+    lock: Option<OutputLock>,
     committed: bool,
     /// Test hook: stop the commit right after the old folder was moved aside, as a kill would.
     #[cfg(test)]
@@ -453,6 +454,8 @@ pub struct Committed {
     pub dir: PathBuf,
     /// One line saying what the new output replaced (`None` if there was nothing).
     pub replaced: Option<String>,
+    /// The destination's lock, released when this is dropped.
+    pub lock: OutputLock,
 }
 
 impl Committed {
@@ -493,7 +496,8 @@ impl Staging {
             name,
             dir,
             command,
-            _lock: lock,
+            expected: Vec::new(),
+            lock: Some(lock),
             committed: false,
             #[cfg(test)]
             kill_after_aside: false,
@@ -516,9 +520,18 @@ impl Staging {
         fs::write(&p, contents).with_context(|| format!("cannot write {}", p.display()))
     }
 
+    /// Declares files the command writes into the destination after the commit, so the marker
+    /// lists them too.
+    pub fn expect(&mut self, names: &[&str]) {
+        self.expected.extend(names.iter().map(|n| (*n).to_string()));
+    }
+
     /// Writes the marker and replaces the destination with the staging folder as a whole.
     pub fn commit(mut self) -> Result<Committed> {
-        let files = walk(&self.dir)?;
+        let mut files = walk(&self.dir)?;
+        files.extend(self.expected.iter().cloned());
+        files.sort();
+        files.dedup();
         let marker = Marker {
             format: MARKER_FORMAT.into(),
             version: MARKER_VERSION,
@@ -572,6 +585,7 @@ impl Staging {
         Ok(Committed {
             dir: self.shown.clone(),
             replaced,
+            lock: self.lock.take().expect("held until the commit"),
         })
     }
 }
@@ -580,6 +594,40 @@ impl Drop for Staging {
     fn drop(&mut self) {
         if !self.committed {
             fs::remove_dir_all(&self.dir).ok();
+        }
+    }
+}
+
+/// Writes `contents` to `path` through a temporary file in the same folder and a rename, so
+/// a reader, a full disk or a kill leaves the old file or the new one, never half of one.
+pub fn write_atomic(path: &Path, contents: impl AsRef<[u8]>) -> Result<()> {
+    let (parent, name) = split(path)?;
+    let tmp = sibling(&parent, &name, &format!("{TMP}{}", std::process::id()));
+    let written = (|| -> std::io::Result<()> {
+        let mut f = File::create(&tmp)?;
+        f.write_all(contents.as_ref())?;
+        f.sync_all()
+    })();
+    if let Err(e) = written {
+        fs::remove_file(&tmp).ok();
+        return Err(e).with_context(|| format!("cannot write {}", path.display()));
+    }
+    if let Err(e) = fs::rename(&tmp, path) {
+        fs::remove_file(&tmp).ok();
+        return Err(e).with_context(|| format!("cannot replace {}", path.display()));
+    }
+    Ok(())
+}
+
+/// Removes temporary files (`write_atomic`'s) in `dir` that a killed run left; call with the
+/// folder's lock held.
+pub fn remove_temporaries(dir: &Path) {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        if e.file_name().to_string_lossy().contains(TMP) && e.path().is_file() {
+            fs::remove_file(e.path()).ok();
         }
     }
 }
@@ -740,5 +788,19 @@ mod tests {
         drop(held);
         assert!(names(tmp.path()).is_empty(), "the lock file is removed");
         drop(Staging::new(&out, "test").unwrap());
+    }
+
+    #[test]
+    fn atomic_writes_replace_and_leave_no_temporary() {
+        let tmp = tempfile::tempdir().unwrap();
+        let p = tmp.path().join("r.json");
+        write_atomic(&p, "1").unwrap();
+        write_atomic(&p, "2").unwrap();
+        assert_eq!(fs::read_to_string(&p).unwrap(), "2");
+        assert_eq!(names(tmp.path()), vec!["r.json"]);
+        let e = write_atomic(&tmp.path().join("no/such/r.json"), "x")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no/such/r.json"), "{e}");
     }
 }

@@ -7,6 +7,7 @@
 //! `convergence.png`/`.svg`. A kill loses at most the generation in progress; `--resume DIR`
 //! continues from the checkpoint to the result an uninterrupted run gives.
 
+use crate::output::{self, OutputLock, Staging, write_atomic};
 use anyhow::{Context, Result, anyhow, bail};
 use impadm::train::optim::{GenerationStats, Observer, OptimizerSettings, Trainer, run};
 use impadm::train::{BatchFitness, Candidate, PlantTemplate, SimdPath, TrainingSet};
@@ -112,7 +113,8 @@ pub fn run_train(args: &Args) -> Result<()> {
     }
     let simd = simd_from_env()?;
     let started = Instant::now();
-    let (out, config, source, mut trainer, log_rows, wall_before) = match &args.resume {
+    // `_lock` keeps the output folder locked until the training ends.
+    let (out, config, source, mut trainer, log_rows, wall_before, _lock) = match &args.resume {
         Some(dir) => resume(dir, args)?,
         None => fresh(args)?,
     };
@@ -162,10 +164,21 @@ pub fn run_train(args: &Args) -> Result<()> {
     finish(&out, &config, &source, &trainer, &fit, wall, args.quiet)
 }
 
-type Start = (PathBuf, TrainConfig, String, Trainer, u64, f64);
+type Start = (PathBuf, TrainConfig, String, Trainer, u64, f64, OutputLock);
 
-/// A new training: load, refuse a folder that already holds one, write the resolved
-/// configuration and the log header.
+/// The files a training writes into its folder.
+const TRAIN_FILES: [&str; 7] = [
+    "config.resolved.toml",
+    "log.csv",
+    "checkpoint.json",
+    "weights.json",
+    "evaluation.json",
+    "convergence.png",
+    "convergence.svg",
+];
+
+/// A new training: load, lock the folder, refuse one that already holds a training (or is not
+/// impadm's), and replace it with the resolved configuration and the log header.
 fn fresh(args: &Args) -> Result<Start> {
     let path = args
         .config
@@ -179,6 +192,7 @@ fn fresh(args: &Args) -> Result<Start> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results/train").join(&stem));
+    let mut staging = Staging::new(&out, "train")?;
     if out.join("checkpoint.json").exists() {
         bail!(
             "{} already holds a training checkpoint: continue it with `impadm train --resume {}`, or choose another --out",
@@ -186,14 +200,23 @@ fn fresh(args: &Args) -> Result<Start> {
             out.display()
         );
     }
-    fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    write_atomic(
-        &out.join("config.resolved.toml"),
-        &resolved_header(&config, path),
-    )?;
-    write_atomic(&out.join("log.csv"), &format!("{LOG_HEADER}\n"))?;
+    staging.write("config.resolved.toml", resolved_header(&config, path))?;
+    staging.write("log.csv", format!("{LOG_HEADER}\n"))?;
+    staging.expect(&TRAIN_FILES);
     let trainer = Trainer::new(config.plan.clone(), config.seed).map_err(|e| anyhow!(e))?;
-    Ok((out, config, path.display().to_string(), trainer, 0, 0.0))
+    let done = staging.commit()?;
+    if !args.quiet {
+        done.announce();
+    }
+    Ok((
+        out,
+        config,
+        path.display().to_string(),
+        trainer,
+        0,
+        0.0,
+        done.lock,
+    ))
 }
 
 fn resolved_header(config: &TrainConfig, path: &Path) -> String {
@@ -218,6 +241,15 @@ fn load_config(path: &Path, seed: Option<u64>) -> Result<TrainConfig> {
 /// Reads and checks the checkpoint in `dir`; truncates the log to the rows it covers.
 fn resume(dir: &Path, args: &Args) -> Result<Start> {
     let path = dir.join("checkpoint.json");
+    if !dir.is_dir() {
+        bail!(
+            "no checkpoint to resume in {}: no such folder",
+            dir.display()
+        );
+    }
+    // Locked before the checkpoint is read: another run into the folder is refused.
+    let lock = output::lock(dir)?;
+    output::remove_temporaries(dir);
     let text = fs::read_to_string(&path).with_context(|| {
         format!(
             "no checkpoint to resume in {} (cannot read {})",
@@ -291,7 +323,7 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
         );
     }
     lines.truncate(1 + cp.log_rows as usize);
-    write_atomic(&log_path, &(lines.join("\n") + "\n"))?;
+    write_atomic(&log_path, lines.join("\n") + "\n")?;
     Ok((
         dir.to_path_buf(),
         stored,
@@ -299,23 +331,8 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
         cp.trainer,
         cp.log_rows,
         cp.wall_time_s,
+        lock,
     ))
-}
-
-/// Writes `text` to `path` through a temporary file in the same folder and a rename, so a
-/// reader (or a crash) sees the old file or the new one, never half of one.
-fn write_atomic(path: &Path, text: &str) -> Result<()> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    {
-        let mut f =
-            fs::File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()?;
-    }
-    fs::rename(&tmp, path).with_context(|| format!("cannot replace {}", path.display()))
 }
 
 fn progress(quiet: bool, trainer: &Trainer) -> ProgressBar {
@@ -386,7 +403,7 @@ impl TrainObserver<'_> {
         };
         write_atomic(
             &self.out.join("checkpoint.json"),
-            &serde_json::to_string(&cp)?,
+            serde_json::to_string(&cp)?,
         )?;
         Ok(())
     }
@@ -515,15 +532,15 @@ fn finish(
         lower: b.lower.clone(),
         upper: b.upper.clone(),
     });
-    write_atomic(&out.join("weights.json"), &file.to_json())?;
+    write_atomic(&out.join("weights.json"), file.to_json())?;
     write_atomic(
         &out.join("evaluation.json"),
-        &(serde_json::to_string_pretty(&crate::evaluate::report_json(
+        serde_json::to_string_pretty(&crate::evaluate::report_json(
             "trained network",
             &config.set,
             &eval,
             None,
-        ))? + "\n"),
+        ))? + "\n",
     )?;
     let rows = read_log(&out.join("log.csv"))?;
     let title = config

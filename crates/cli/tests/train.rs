@@ -363,6 +363,56 @@ fn evaluate_reports_every_kind_of_policy() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a weights file"));
 }
 
+/// Issue 11 item 2: two trainings into one folder shared its temporary names; one died with
+/// "cannot replace checkpoint.json", or both ended leaving config, weights, log and checkpoint
+/// from different runs. The folder is locked for the whole run: a second training into it, or
+/// a `--resume` of it, is refused naming the folder while the first runs.
+#[test]
+fn a_second_run_into_a_training_folder_is_refused_while_the_first_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = SMALL.replace(
+        "max_generations = 4",
+        "max_generations = 1000000\nstall_generations = 1000000\nfunction_tolerance = 0",
+    );
+    let cfg = config(tmp.path(), &long);
+    let out = tmp.path().join("run");
+    let mut first = impadm()
+        .args(["train", s(&cfg), "--out", s(&out), "-q"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !out.join("checkpoint.json").exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let other = tmp.path().join("other.toml");
+    std::fs::write(&other, SMALL).unwrap();
+    let fresh = train_fails(&[s(&other), "--out", s(&out)]);
+    let resume = train_fails(&["--resume", s(&out), "--stop-after", "1"]);
+    let still_running = first.try_wait().unwrap().is_none();
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert!(
+        still_running,
+        "the first training ended before the test ran"
+    );
+    for e in [&fresh, &resume] {
+        assert!(
+            e.contains(&format!(
+                "{} is in use by another impadm run",
+                out.display()
+            )),
+            "{e}"
+        );
+    }
+    // The folder is still the first run's: its configuration, not the refused one's.
+    let resolved = std::fs::read_to_string(out.join("config.resolved.toml")).unwrap();
+    assert!(resolved.contains("1000000"), "{resolved}");
+    // A killed run's lock is no lock: the training resumes.
+    train(&["--resume", s(&out), "--stop-after", "1"]);
+}
+
 /// `IMPADM_SIMD` chooses the kernels' CPU path; every path trains to the same weights (the
 /// paths are bit-identical), and a value that names no path is refused.
 #[test]
