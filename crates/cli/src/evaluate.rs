@@ -1,6 +1,7 @@
 //! `impadm evaluate`: the fitness `F = max(R_fwd, R_bwd)` and every run's cost of a policy on a
 //! training set, with the scalar simulator (the reference implementation).
 
+use crate::output::OutputLock;
 use anyhow::{Context, Result, anyhow, bail};
 use impadm::RunLabel;
 use impadm::train::{
@@ -31,7 +32,9 @@ pub struct Args {
     #[arg(long, value_name = "N", conflicts_with_all = ["policy", "sweep"])]
     pub duty: Option<f64>,
     /// Evaluate every fixed n = 0, 0.05, …, 1: the best single n, and the per-stiffness optimal
-    /// n (which knows k_e), written as `optimal.csv` beside the JSON.
+    /// n (which knows k_e). Writes the JSON report `<stem>.json` and the map
+    /// `<stem>.optimal.csv` (`stiffness,duty,cost`, usable as a map policy) beside it, `<stem>`
+    /// being --out without a `.json` or `.csv` ending [default: results/evaluate/sweep].
     #[arg(long, conflicts_with = "policy")]
     pub sweep: bool,
     /// Replace the set's stiffnesses (N/m), e.g. `--stiffness 700,1500,2100,5000`.
@@ -48,7 +51,12 @@ pub struct Args {
     /// The plant when neither the policy nor the configuration names one [default: mass].
     #[arg(long, value_enum)]
     pub plant: Option<PlantArg>,
-    /// The JSON report [default: results/evaluate/<policy>.json].
+    /// The JSON report [default: results/evaluate/<name>.json, <name> being the policy file's
+    /// stem (its folder's name for a `weights.json`), `impedance`, `admittance` or
+    /// `duty_<n>`; `<name>.heldout.json` with --seeds]. A report records what it evaluated
+    /// (`policy_source`: the policy file's full path, or the policy's name), and a default-named
+    /// report of another policy (another folder's `weights.json`, say) is never overwritten:
+    /// give --out then. Reports are written whole (a temporary file and a rename).
     #[arg(long, short, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Print nothing but errors.
@@ -145,6 +153,26 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         set.stiffness = k.clone();
     }
     set.validate().map_err(|e| anyhow!("training set: {e}"))?;
+    // What the report evaluates, as it records it, and as the user wrote it.
+    let (source, given) = match &named {
+        Named::Weights(p) | Named::Map(p) => {
+            let full =
+                fs::canonicalize(p).with_context(|| format!("cannot read {}", p.display()))?;
+            (full.display().to_string(), p.display().to_string())
+        }
+        Named::Impedance => ("impedance".into(), "impedance".into()),
+        Named::Admittance => ("admittance".into(), "admittance".into()),
+        Named::Duty(n) => (format!("--duty {n}"), format!("--duty {n}")),
+        Named::Sweep => ("--sweep".into(), "--sweep".into()),
+    };
+    if let (Some(out), Named::Weights(p) | Named::Map(p)) = (&args.out, &named)
+        && crate::output::target_key(out) == crate::output::target_key(p)
+    {
+        bail!(
+            "--out {}: that is the policy file itself; name another file for the report",
+            out.display()
+        );
+    }
     let (name, candidate) = match named {
         Named::Weights(p) => {
             let w = weights.expect("read above");
@@ -164,18 +192,20 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         Named::Duty(n) => (format!("duty_{n}"), Candidate::Fixed(n)),
         Named::Sweep => return sweep(args, &set),
     };
+    let what = Source {
+        recorded: &source,
+        given: &given,
+    };
     if let Some(seeds) = &args.seeds {
-        return heldout(args, &name, set, seeds.0.clone(), &candidate);
+        return heldout(args, &name, &what, set, seeds.0.clone(), &candidate);
     }
+    let (out, _lock) = report_target(args.out.as_deref(), &format!("{name}.json"), &what)?;
     let outcomes = simulate_set(&set, &candidate).map_err(|e| anyhow!("{e}"))?;
     let costs: Vec<Option<f64>> = outcomes.iter().map(|o| o.cost).collect();
     let labels: Vec<RunLabel> = outcomes.iter().map(|o| o.label).collect();
     let eval = Evaluation::from_costs(&set, &costs);
-    let report = report_json(&name, &set, &eval, Some(&labels));
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results/evaluate").join(format!("{name}.json")));
+    let mut report = report_json(&name, &set, &eval, Some(&labels));
+    report["policy_source"] = json!(source);
     write(&out, &(serde_json::to_string_pretty(&report)? + "\n"))?;
     if !args.quiet {
         print_evaluation(&name, &set, &eval);
@@ -213,11 +243,75 @@ fn read_weights(p: &Path) -> Result<WeightsFile> {
     serde_json::from_str(&text).map_err(|e| anyhow!("{}: not a weights file: {e}", p.display()))
 }
 
+/// What a report evaluates: as the report records it (`policy_source`), and as the user
+/// wrote it.
+struct Source<'a> {
+    recorded: &'a str,
+    given: &'a str,
+}
+
+/// The report's path, locked for this run: --out as given, else `results/evaluate/<default>`.
+/// A default-named report that records another policy (or none: an older impadm's) is not
+/// overwritten.
+fn report_target(
+    out: Option<&Path>,
+    default: &str,
+    what: &Source,
+) -> Result<(PathBuf, OutputLock)> {
+    let explicit = out.is_some();
+    let path = out.map_or_else(
+        || Path::new("results/evaluate").join(default),
+        Path::to_path_buf,
+    );
+    let lock = crate::output::lock(&path)?;
+    if !explicit && path.exists() {
+        let recorded = fs::read_to_string(&path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+            .and_then(|v| v.get("policy_source")?.as_str().map(String::from));
+        match recorded {
+            Some(r) if r == what.recorded => {}
+            Some(r) => bail!(
+                "{} holds the evaluation of {r}; evaluating {} would overwrite it: give this one its own --out FILE, or remove {}",
+                path.display(),
+                what.given,
+                path.display()
+            ),
+            None => bail!(
+                "{} exists and does not record which policy it evaluates (an older impadm wrote it?), so evaluating {} does not overwrite it: give --out FILE, or remove it",
+                path.display(),
+                what.given
+            ),
+        }
+    }
+    Ok((path, lock))
+}
+
+/// `--sweep`'s report and map: `<stem>.json` and `<stem>.optimal.csv`, `<stem>` being `out`
+/// without a `.json` or `.csv` ending, so neither overwrites the other.
+fn sweep_paths(out: &Path) -> Result<(PathBuf, PathBuf)> {
+    let base = match out.extension().and_then(|e| e.to_str()) {
+        Some("json" | "csv") => out.with_extension(""),
+        _ => out.to_path_buf(),
+    };
+    let stem = base
+        .file_name()
+        .filter(|_| !base.ends_with(".."))
+        .ok_or_else(|| anyhow!("--out {}: name a file", out.display()))?
+        .to_string_lossy()
+        .into_owned();
+    Ok((
+        base.with_file_name(format!("{stem}.json")),
+        base.with_file_name(format!("{stem}.optimal.csv")),
+    ))
+}
+
+/// Writes a report whole: into a temporary file beside it, then renamed over it.
 fn write(path: &Path, text: &str) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+    crate::output::write_atomic(path, text)
 }
 
 /// The JSON report of one evaluation: `F`, `R` per step (`R_fwd`/`R_bwd` for ±steps), runs
@@ -288,6 +382,17 @@ fn print_evaluation(name: &str, set: &TrainingSet, e: &Evaluation) {
 /// Every fixed duty on the 0.05 grid, the best single one, and the per-stiffness optimum (the
 /// duty minimising the stiffness's summed cost over its steps).
 fn sweep(args: &Args, set: &TrainingSet) -> Result<()> {
+    let what = Source {
+        recorded: "--sweep",
+        given: "--sweep",
+    };
+    let given = args.out.as_deref().map(sweep_paths).transpose()?;
+    let (json_path, _lock) = report_target(
+        given.as_ref().map(|(j, _)| j.as_path()),
+        "sweep.json",
+        &what,
+    )?;
+    let (out, csv_path) = sweep_paths(&json_path)?;
     let duties: Vec<f64> = (0..=20).map(|i| f64::from(i) / 20.0).collect();
     let evals: Vec<Evaluation> = duties
         .par_iter()
@@ -315,12 +420,9 @@ fn sweep(args: &Args, set: &TrainingSet) -> Result<()> {
         map_rows.push((k, duties[j], total(e)));
     }
     let optimal = Evaluation::from_costs(set, &costs);
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results/evaluate/sweep.json"));
     let report = json!({
         "impadm_version": env!("CARGO_PKG_VERSION"),
+        "policy_source": what.recorded,
         "training_set": crate::train::training_set_json(set),
         "fixed": duties.iter().zip(&evals).map(|(n, e)| json!({"duty": n, "F": e.fitness, "R": e.rewards, "failed_runs": e.failures()})).collect::<Vec<_>>(),
         "best_fixed": {"duty": duties[best_i], "F": best.fitness, "R": best.rewards},
@@ -331,7 +433,6 @@ fn sweep(args: &Args, set: &TrainingSet) -> Result<()> {
         },
     });
     write(&out, &(serde_json::to_string_pretty(&report)? + "\n"))?;
-    let csv_path = out.with_file_name("optimal.csv");
     let mut csv_text = String::from("stiffness,duty,cost\n");
     for (k, n, c) in &map_rows {
         csv_text.push_str(&format!("{k},{n},{c:e}\n"));
@@ -393,19 +494,18 @@ pub fn parse_seeds(v: &str) -> Result<Seeds, String> {
 fn heldout(
     args: &Args,
     name: &str,
+    what: &Source,
     set: TrainingSet,
     seeds: Vec<u64>,
     candidate: &Candidate,
 ) -> Result<()> {
+    let (out, _lock) = report_target(args.out.as_deref(), &format!("{name}.heldout.json"), what)?;
     let protocol = HeldOut::new(set, seeds);
     let result = protocol
         .evaluate(candidate)
         .map_err(|e| anyhow!("held-out evaluation: {e}"))?;
-    let report = heldout_json(name, &protocol, &result);
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results/evaluate").join(format!("{name}.heldout.json")));
+    let mut report = heldout_json(name, &protocol, &result);
+    report["policy_source"] = json!(what.recorded);
     write(&out, &(serde_json::to_string_pretty(&report)? + "\n"))?;
     if !args.quiet {
         print!("{}", heldout_table(name, &protocol, &result));

@@ -87,6 +87,19 @@ fn sibling(parent: &Path, name: &OsString, suffix: &str) -> PathBuf {
     parent.join(s)
 }
 
+/// A key that is equal for two paths naming the same output (the parent folder resolved).
+pub fn target_key(target: &Path) -> PathBuf {
+    match split(target) {
+        Ok((parent, name)) => {
+            let parent = fs::canonicalize(&parent)
+                .or_else(|_| std::path::absolute(&parent))
+                .unwrap_or(parent);
+            parent.join(name)
+        }
+        Err(_) => target.to_path_buf(),
+    }
+}
+
 /// An advisory lock on an output (a folder or a file), held until dropped.
 pub struct OutputLock {
     /// The lock file; `None` where the file system has no locks.

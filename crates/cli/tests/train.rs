@@ -333,7 +333,7 @@ fn evaluate_reports_every_kind_of_policy() {
         opt <= best * (1.0 + 1e-12),
         "optimal per stiffness {opt} vs best fixed {best}"
     );
-    assert!(tmp.path().join("optimal.csv").is_file());
+    assert!(tmp.path().join("sweep.optimal.csv").is_file());
     // Bad input fails naming what is wrong.
     let bad = impadm()
         .args(["evaluate", "--duty", "1.5", "-q"])
@@ -411,6 +411,120 @@ fn a_second_run_into_a_training_folder_is_refused_while_the_first_runs() {
     assert!(resolved.contains("1000000"), "{resolved}");
     // A killed run's lock is no lock: the training resumes.
     train(&["--resume", s(&out), "--stop-after", "1"]);
+}
+
+/// Issue 11 item 5: the report was written in place, so a full disk left truncated JSON and
+/// lost the earlier report. A file size limit (`ulimit -f`) stands in for the full disk: the
+/// earlier report survives whole.
+#[test]
+#[cfg(unix)]
+fn an_evaluation_report_is_replaced_whole_or_not_at_all() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("report.json");
+    let args = format!(
+        "{} evaluate impedance --out '{}' -q",
+        env!("CARGO_BIN_EXE_impadm"),
+        s(&out)
+    );
+    let st = Command::new("sh").args(["-c", &args]).status().unwrap();
+    assert!(st.success());
+    let before = std::fs::read_to_string(&out).unwrap();
+    assert!(before.len() > 2048, "the report is {} bytes", before.len());
+    let st = Command::new("sh")
+        .args(["-c", &format!("ulimit -f 1; exec {args}")])
+        .status()
+        .unwrap();
+    assert!(!st.success(), "wrote more than the limit allows");
+    let after = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        after == before,
+        "the report was damaged: {} bytes",
+        after.len()
+    );
+    // The next run cleans up the temporary file the failed one left.
+    let st = Command::new("sh").args(["-c", &args]).status().unwrap();
+    assert!(st.success());
+    let names: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["report.json"]);
+}
+
+/// Issue 11 item 5: `results/evaluate/<folder>.json` is the default report of any
+/// `<folder>/weights.json`, so another folder of the same name overwrote the first's report
+/// silently. The report records its policy file, and another's is not overwritten.
+#[test]
+fn default_reports_of_two_weights_files_do_not_overwrite_each_other() {
+    let tmp = tempfile::tempdir().unwrap();
+    let weights =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../weights/mass_budget/weights.json");
+    for d in ["a/run", "b/run"] {
+        std::fs::create_dir_all(tmp.path().join(d)).unwrap();
+        std::fs::copy(&weights, tmp.path().join(d).join("weights.json")).unwrap();
+    }
+    let evaluate = |policy: &str, extra: &[&str]| {
+        impadm()
+            .current_dir(tmp.path())
+            .args(["evaluate", policy, "--stiffness", "10,1610", "-q"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = evaluate("a/run/weights.json", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = tmp.path().join("results/evaluate/run.json");
+    let first = std::fs::read_to_string(&report).unwrap();
+    let recorded = json(&report)["policy_source"].as_str().unwrap().to_string();
+    assert!(recorded.ends_with("a/run/weights.json"), "{recorded}");
+    let o = evaluate("b/run/weights.json", &[]);
+    assert!(!o.status.success(), "b's report overwrote a's");
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("results/evaluate/run.json")
+            && e.contains(&recorded)
+            && e.contains("b/run/weights.json")
+            && e.contains("--out"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read_to_string(&report).unwrap(), first);
+    // The same file again replaces its own report; the other goes where --out says.
+    let o = evaluate("a/run/weights.json", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = evaluate("b/run/weights.json", &["--out", "b.json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        json(&tmp.path().join("b.json"))["policy_source"]
+            .as_str()
+            .unwrap()
+            .ends_with("b/run/weights.json")
+    );
+    // A report never replaces its own policy file.
+    let o = evaluate("a/run/weights.json", &["--out", "a/run/weights.json"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the policy file itself"));
+}
+
+/// Issue 11 item 5: `evaluate --sweep --out d/optimal.csv` wrote the JSON report there and
+/// then the map over it. The two outputs get distinct names derived from --out.
+#[test]
+fn the_sweeps_report_and_map_have_distinct_names() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = config(tmp.path(), SMALL);
+    let st = impadm()
+        .args(["evaluate", "--sweep", "--config", s(&cfg), "-q", "--out"])
+        .arg(tmp.path().join("optimal.csv"))
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let report = json(&tmp.path().join("optimal.json"));
+    assert!(
+        report["best_fixed"]["F"].as_f64().unwrap() > 0.0,
+        "{report}"
+    );
+    let map = std::fs::read_to_string(tmp.path().join("optimal.optimal.csv")).unwrap();
+    assert!(map.starts_with("stiffness,duty,cost\n"), "{map}");
+    assert!(!tmp.path().join("optimal.csv").exists());
 }
 
 /// `IMPADM_SIMD` chooses the kernels' CPU path; every path trains to the same weights (the
