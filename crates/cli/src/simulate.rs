@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Scenario files (TOML; see docs/SCENARIO.md). With several, each writes into its own
-    /// subfolder `<DIR>/<file stem>`.
+    /// subfolder `<DIR>/<file stem>`; two files with the same stem are refused.
     #[arg(required = true, value_name = "SCENARIO")]
     pub scenarios: Vec<PathBuf>,
     /// Output folder [default: results/<file stem>, or results/ with several scenarios].
@@ -122,17 +122,30 @@ fn stem(path: &Path) -> String {
 }
 
 /// The output folder of each scenario: `out` for one, `<out>/<file stem>` for several, or
-/// `results/<file stem>`.
+/// `results/<file stem>`. Two scenarios that would write into the same folder (`a/x.toml` and
+/// `b/x.toml`) are refused, naming both, before anything runs.
 fn output_folders(scenarios: &[PathBuf], out: Option<&Path>) -> Result<Vec<PathBuf>> {
     let several = scenarios.len() > 1;
-    Ok(scenarios
+    let outs: Vec<PathBuf> = scenarios
         .iter()
         .map(|path| match (out, several) {
             (Some(dir), false) => dir.to_path_buf(),
             (Some(dir), true) => dir.join(stem(path)),
             (None, _) => PathBuf::from("results").join(stem(path)),
         })
-        .collect())
+        .collect();
+    let keys: Vec<PathBuf> = outs.iter().map(|o| crate::output::target_key(o)).collect();
+    for (j, key) in keys.iter().enumerate() {
+        if let Some(i) = keys[..j].iter().position(|k| k == key) {
+            bail!(
+                "scenarios {} and {} would both write into {}: give the files different names, or simulate them one at a time with --out",
+                scenarios[i].display(),
+                scenarios[j].display(),
+                outs[j].display()
+            );
+        }
+    }
+    Ok(outs)
 }
 
 /// Writes the resolved scenario, the trace, the summary and the plots into the folder `dir`.

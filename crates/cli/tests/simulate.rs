@@ -224,6 +224,51 @@ fn a_folder_in_use_by_another_run_is_refused() {
     );
 }
 
+/// Issue 11 item 5: `simulate a/x.toml b/x.toml` wrote both into one folder, the second
+/// silently over the first. Colliding output folders are refused, naming both inputs, before
+/// anything runs.
+#[test]
+fn scenarios_sharing_an_output_folder_are_refused_before_anything_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scenarios().join("fig2_11_mass_ke1300.toml")).unwrap();
+    let (a, b) = (tmp.path().join("a/x.toml"), tmp.path().join("b/x.toml"));
+    for p in [&a, &b] {
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(p, &text).unwrap();
+    }
+    let res = tmp.path().join("res");
+    let o = simulate(&[
+        a.as_os_str(),
+        b.as_os_str(),
+        "--out".as_ref(),
+        res.as_os_str(),
+        "-q".as_ref(),
+    ]);
+    assert!(
+        !o.status.success(),
+        "both wrote into {}",
+        res.join("x").display()
+    );
+    let e = stderr(&o);
+    for needle in [a.display(), b.display(), res.join("x").display()] {
+        assert!(e.contains(&needle.to_string()), "{e} lacks {needle}");
+    }
+    assert!(!res.exists(), "something ran");
+    // The default folder (results/<stem>) too.
+    let o = impadm()
+        .current_dir(tmp.path())
+        .args(["simulate", "a/x.toml", "b/x.toml", "-q"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("a/x.toml and b/x.toml"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!tmp.path().join("results").exists());
+}
+
 #[test]
 fn set_overrides_every_run() {
     let tmp = tempfile::tempdir().unwrap();
