@@ -337,15 +337,22 @@ fn known_file(name: &str) -> bool {
 
 /// The message for a target that holds `entry`, which impadm did not write.
 fn foreign(shown: &Path, entry: &str, marker: bool) -> anyhow::Error {
-    let why = if marker {
-        "which impadm did not write"
+    let entry = shown.join(entry.trim_end_matches('/'));
+    let what = if marker {
+        format!(
+            "{} holds {}, which impadm did not write",
+            shown.display(),
+            entry.display()
+        )
     } else {
-        "and no .impadm-output marker, so it is not impadm's output"
+        format!(
+            "{} is not an impadm output folder (it has no .impadm-output marker, and holds {})",
+            shown.display(),
+            entry.display()
+        )
     };
     anyhow!(
-        "{} holds {}, {why}: impadm replaces its output folder as a whole, so move your files out of it or choose another --out",
-        shown.display(),
-        shown.join(entry.trim_end_matches('/')).display(),
+        "{what}: impadm replaces its output folder as a whole, so move your files out of it or choose another --out"
     )
 }
 
@@ -431,7 +438,7 @@ fn inspect(target: &Path, shown: &Path) -> Result<Existing> {
     let only_leftovers = top.iter().all(|(name, _)| is_leftover(name));
     if !signed && !only_leftovers {
         bail!(
-            "{} holds no .impadm-output marker and no impadm result, so it is not replaced: move it away or choose another --out",
+            "{} is not an impadm output folder (it has no .impadm-output marker, and none of its files says impadm wrote it): move it away or choose another --out",
             shown.display()
         );
     }
@@ -699,7 +706,9 @@ mod tests {
         fs::write(mine.join("trace.csv/notes.txt"), "mine").unwrap();
         let e = Staging::new(&mine, "test").err().unwrap().to_string();
         assert!(
-            e.contains(&mine.join("trace.csv").display().to_string()) && e.contains("--out"),
+            e.contains(&mine.join("trace.csv").display().to_string())
+                && e.contains("is not an impadm output folder")
+                && e.contains("--out"),
             "{e}"
         );
         assert!(mine.join("trace.csv/notes.txt").is_file());
@@ -744,7 +753,7 @@ mod tests {
         fs::create_dir(&other).unwrap();
         fs::write(other.join("summary.json"), "{}").unwrap();
         let e = Staging::new(&other, "test").err().unwrap().to_string();
-        assert!(e.contains("no impadm result"), "{e}");
+        assert!(e.contains("is not an impadm output folder"), "{e}");
     }
 
     #[test]
