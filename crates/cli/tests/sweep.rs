@@ -133,12 +133,62 @@ fn writes_points_summary_optimal_map_and_plots() {
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
         assert!(read(&out.join(format!("{name}.svg"))).starts_with("<svg"));
     }
-    let hidden: Vec<_> = std::fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
-        .collect();
-    assert!(hidden.is_empty(), "staging left behind: {hidden:?}");
+    // Nothing hidden but impadm's marker inside, nothing at all beside.
+    let hidden = |dir: &Path| -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with('.'))
+            .collect()
+    };
+    assert_eq!(hidden(&out), vec![".impadm-output"], "staging left behind");
+    assert!(hidden(tmp.path()).is_empty(), "{:?}", hidden(tmp.path()));
+}
+
+/// Issue 11 item 4a: a sweep without a duty axis left the earlier sweep's optimal.csv (which a
+/// map policy would then read) and its plots beside its own points.csv.
+#[test]
+fn a_sweep_replaces_the_earlier_sweeps_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("sweep");
+    let s = scenario("sweep_mass_steps.toml");
+    sweep_ok(
+        &s,
+        &out,
+        &[
+            "--grid",
+            "environment.stiffness=10,1500",
+            "--grid",
+            "controller.duty=0,1",
+        ],
+    );
+    assert!(out.join("optimal.csv").is_file());
+    let o = impadm()
+        .arg("sweep")
+        .arg(&s)
+        .arg("--out")
+        .arg(&out)
+        .args(["--grid", "runs.up.seed=1,2"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "optimal.csv",
+        "cost_map.png",
+        "cost_map.svg",
+        "optimal_duty.png",
+    ] {
+        assert!(!out.join(f).exists(), "the earlier sweep's {f} survived");
+    }
+    assert!(read(&out.join("points.csv")).starts_with("runs.up.seed,"));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(&format!(
+            "replaced the earlier output in {} (impadm sweep,",
+            out.display()
+        )),
+        "{stdout}"
+    );
 }
 
 /// SPEC §2: "the same seed gives the same run bit for bit, on any thread count".
@@ -234,12 +284,12 @@ fn the_arm_sweeps_too() {
     let costs: Vec<&str> = p
         .lines()
         .skip(1)
-        .map(|l| l.split(',').nth(3).unwrap())
+        .map(|l| l.split(',').nth(4).unwrap())
         .collect();
     let downs: Vec<&str> = p
         .lines()
         .skip(1)
-        .map(|l| l.split(',').nth(4).unwrap())
+        .map(|l| l.split(',').nth(5).unwrap())
         .collect();
     assert!(costs[0] != costs[1] && costs[1] != costs[2], "{p}");
     assert!(downs[0] == downs[1] && downs[1] == downs[2], "{p}");
@@ -280,34 +330,37 @@ fn the_shipped_maps_are_the_sweeps_optimum() {
 fn unstable_points_cost_inf_and_stay_out_of_the_map() {
     let tmp = tempfile::tempdir().unwrap();
     let s = scenario("sweep_mass_steps.toml");
-    // With a bound of 0.46 m, admittance's overshoot at 10 N/m (x ≈ 0.47 m) counts as divergence.
-    let bound = ["--set", "divergence_bound=0.46"];
+    // Against a 1e5 N/m wall admittance diverges and impedance converges. (A divergence bound
+    // below the step no longer singles out admittance: the reference itself crosses it.)
     let out = tmp.path().join("a");
     let grid = [
         "--grid",
-        "environment.stiffness=10,3200",
+        "environment.stiffness=100000,3200",
         "--grid",
         "controller.duty=0,1",
     ];
-    sweep_ok(&s, &out, &[&grid[..], &bound].concat());
+    sweep_ok(&s, &out, &grid);
     let points = read(&out.join("points.csv"));
-    let row = points.lines().find(|l| l.starts_with("10,1,")).unwrap();
-    assert_eq!(row, "10,1,inf,false,inf,inf", "{points}");
+    let row = points.lines().find(|l| l.starts_with("100000,1,")).unwrap();
+    assert_eq!(
+        row, "100000,1,inf,false,diverged,inf,inf,diverged,diverged",
+        "{points}"
+    );
     assert_eq!(
         optimal_rows(&out)
             .iter()
             .map(|r| (r.0, r.1))
             .collect::<Vec<_>>(),
-        vec![(10.0, 0.0), (3200.0, 0.0)]
+        vec![(3200.0, 0.0), (100000.0, 0.0)]
     );
     let out = tmp.path().join("b");
     let grid = [
         "--grid",
-        "environment.stiffness=10,3200",
+        "environment.stiffness=100000,3200",
         "--grid",
         "controller.duty=1",
     ];
-    sweep_ok(&s, &out, &[&grid[..], &bound].concat());
+    sweep_ok(&s, &out, &grid);
     assert_eq!(
         optimal_rows(&out).iter().map(|r| r.0).collect::<Vec<_>>(),
         vec![3200.0]
@@ -316,7 +369,7 @@ fn unstable_points_cost_inf_and_stay_out_of_the_map() {
     assert_eq!(s["unstable_points"], 1, "{s}");
     assert_eq!(
         s["optimal"]["stiffnesses_without_a_stable_duty"],
-        serde_json::json!([10.0]),
+        serde_json::json!([100000.0]),
         "{s}"
     );
     assert!(out.join("cost_map.png").exists());
@@ -401,6 +454,40 @@ fn bad_grids_fail_cleanly_without_output() {
     );
     // No --grid at all: clap's usage error.
     fails(&s, &[], &["--grid"]);
+}
+
+/// Issue 11 item 3: grid values equal as numbers but written differently ran every point and
+/// then failed in the plot, losing every result. They are refused before anything runs, naming
+/// the axis and the repeated value as written.
+#[test]
+fn grid_values_equal_as_numbers_are_refused_before_anything_runs() {
+    let s = scenario("sweep_mass_steps.toml");
+    fails(
+        &s,
+        &[
+            "--grid",
+            "environment.stiffness=10,1500",
+            "--grid",
+            "controller.duty=0,0.5,0.50,1",
+        ],
+        &[
+            "--grid controller.duty=0,0.5,0.50,1",
+            "`0.50` is the same value as `0.5`",
+        ],
+    );
+    fails(
+        &s,
+        &[
+            "--grid",
+            "environment.stiffness=10,10.0,1500",
+            "--grid",
+            "controller.duty=0:1:0.5",
+        ],
+        &[
+            "--grid environment.stiffness=10,10.0,1500",
+            "`10.0` is the same value as `10`",
+        ],
+    );
 }
 
 /// "An invalid value at a grid point fails before anything runs, naming the point."

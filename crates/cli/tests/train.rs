@@ -333,7 +333,7 @@ fn evaluate_reports_every_kind_of_policy() {
         opt <= best * (1.0 + 1e-12),
         "optimal per stiffness {opt} vs best fixed {best}"
     );
-    assert!(tmp.path().join("optimal.csv").is_file());
+    assert!(tmp.path().join("sweep.optimal.csv").is_file());
     // Bad input fails naming what is wrong.
     let bad = impadm()
         .args(["evaluate", "--duty", "1.5", "-q"])
@@ -361,6 +361,170 @@ fn evaluate_reports_every_kind_of_policy() {
     let bad = impadm().args(["evaluate", s(&w), "-q"]).output().unwrap();
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a weights file"));
+}
+
+/// Issue 11 item 2: two trainings into one folder shared its temporary names; one died with
+/// "cannot replace checkpoint.json", or both ended leaving config, weights, log and checkpoint
+/// from different runs. The folder is locked for the whole run: a second training into it, or
+/// a `--resume` of it, is refused naming the folder while the first runs.
+#[test]
+fn a_second_run_into_a_training_folder_is_refused_while_the_first_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = SMALL.replace(
+        "max_generations = 4",
+        "max_generations = 1000000\nstall_generations = 1000000\nfunction_tolerance = 0",
+    );
+    let cfg = config(tmp.path(), &long);
+    let out = tmp.path().join("run");
+    let mut first = impadm()
+        .args(["train", s(&cfg), "--out", s(&out), "-q"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !out.join("checkpoint.json").exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let other = tmp.path().join("other.toml");
+    std::fs::write(&other, SMALL).unwrap();
+    let fresh = train_fails(&[s(&other), "--out", s(&out)]);
+    let resume = train_fails(&["--resume", s(&out), "--stop-after", "1"]);
+    let still_running = first.try_wait().unwrap().is_none();
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert!(
+        still_running,
+        "the first training ended before the test ran"
+    );
+    for e in [&fresh, &resume] {
+        assert!(
+            e.contains(&format!(
+                "{} is in use by another impadm run",
+                out.display()
+            )),
+            "{e}"
+        );
+    }
+    // The folder is still the first run's: its configuration, not the refused one's.
+    let resolved = std::fs::read_to_string(out.join("config.resolved.toml")).unwrap();
+    assert!(resolved.contains("1000000"), "{resolved}");
+    // A killed run's lock is no lock: the training resumes.
+    train(&["--resume", s(&out), "--stop-after", "1"]);
+}
+
+/// Issue 11 item 5: the report was written in place, so a full disk left truncated JSON and
+/// lost the earlier report. A file size limit (`ulimit -f`) stands in for the full disk: the
+/// earlier report survives whole.
+#[test]
+#[cfg(unix)]
+fn an_evaluation_report_is_replaced_whole_or_not_at_all() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("report.json");
+    let args = format!(
+        "{} evaluate impedance --out '{}' -q",
+        env!("CARGO_BIN_EXE_impadm"),
+        s(&out)
+    );
+    let st = Command::new("sh").args(["-c", &args]).status().unwrap();
+    assert!(st.success());
+    let before = std::fs::read_to_string(&out).unwrap();
+    assert!(before.len() > 2048, "the report is {} bytes", before.len());
+    let st = Command::new("sh")
+        .args(["-c", &format!("ulimit -f 1; exec {args}")])
+        .status()
+        .unwrap();
+    assert!(!st.success(), "wrote more than the limit allows");
+    let after = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        after == before,
+        "the report was damaged: {} bytes",
+        after.len()
+    );
+    // The next run cleans up the temporary file the failed one left.
+    let st = Command::new("sh").args(["-c", &args]).status().unwrap();
+    assert!(st.success());
+    let names: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["report.json"]);
+}
+
+/// Issue 11 item 5: `results/evaluate/<folder>.json` is the default report of any
+/// `<folder>/weights.json`, so another folder of the same name overwrote the first's report
+/// silently. The report records its policy file, and another's is not overwritten.
+#[test]
+fn default_reports_of_two_weights_files_do_not_overwrite_each_other() {
+    let tmp = tempfile::tempdir().unwrap();
+    let weights =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../weights/mass_budget/weights.json");
+    for d in ["a/run", "b/run"] {
+        std::fs::create_dir_all(tmp.path().join(d)).unwrap();
+        std::fs::copy(&weights, tmp.path().join(d).join("weights.json")).unwrap();
+    }
+    let evaluate = |policy: &str, extra: &[&str]| {
+        impadm()
+            .current_dir(tmp.path())
+            .args(["evaluate", policy, "--stiffness", "10,1610", "-q"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = evaluate("a/run/weights.json", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = tmp.path().join("results/evaluate/run.json");
+    let first = std::fs::read_to_string(&report).unwrap();
+    let recorded = json(&report)["policy_source"].as_str().unwrap().to_string();
+    assert!(recorded.ends_with("a/run/weights.json"), "{recorded}");
+    let o = evaluate("b/run/weights.json", &[]);
+    assert!(!o.status.success(), "b's report overwrote a's");
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("results/evaluate/run.json")
+            && e.contains(&recorded)
+            && e.contains("b/run/weights.json")
+            && e.contains("--out"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read_to_string(&report).unwrap(), first);
+    // The same file again replaces its own report; the other goes where --out says.
+    let o = evaluate("a/run/weights.json", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = evaluate("b/run/weights.json", &["--out", "b.json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        json(&tmp.path().join("b.json"))["policy_source"]
+            .as_str()
+            .unwrap()
+            .ends_with("b/run/weights.json")
+    );
+    // A report never replaces its own policy file.
+    let o = evaluate("a/run/weights.json", &["--out", "a/run/weights.json"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the policy file itself"));
+}
+
+/// Issue 11 item 5: `evaluate --sweep --out d/optimal.csv` wrote the JSON report there and
+/// then the map over it. The two outputs get distinct names derived from --out.
+#[test]
+fn the_sweeps_report_and_map_have_distinct_names() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = config(tmp.path(), SMALL);
+    let st = impadm()
+        .args(["evaluate", "--sweep", "--config", s(&cfg), "-q", "--out"])
+        .arg(tmp.path().join("optimal.csv"))
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let report = json(&tmp.path().join("optimal.json"));
+    assert!(
+        report["best_fixed"]["F"].as_f64().unwrap() > 0.0,
+        "{report}"
+    );
+    let map = std::fs::read_to_string(tmp.path().join("optimal.optimal.csv")).unwrap();
+    assert!(map.starts_with("stiffness,duty,cost\n"), "{map}");
+    assert!(!tmp.path().join("optimal.csv").exists());
 }
 
 /// `IMPADM_SIMD` chooses the kernels' CPU path; every path trains to the same weights (the
