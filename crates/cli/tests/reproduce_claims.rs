@@ -1,6 +1,6 @@
 //! The report's claims that hold in the full run (docs/CLAIMS.md), checked on the full-mode
-//! sections that run in seconds: fixed duty cycles, the trained policies, time-varying
-//! stiffness, robustness, specialised training and command profiles. (The optimal-n and
+//! sections that run in seconds: fixed duty cycles, the trained policies, the held-out grid,
+//! time-varying stiffness, robustness, specialised training and command profiles. (The optimal-n and
 //! stability sections' claims are checked by `sweep_claims.rs` and `stability_claims.rs` /
 //! `stability_arm_claims.rs` in the core crate, on the same computations.)
 //!
@@ -15,34 +15,45 @@ use std::process::Command;
 const HOLD: &[&str] = &[
     "In soft contact (10 N/m) admittance control beats impedance control",
     "In soft contact the hybrid improves as n tends to 1",
-    "In stiff contact (3200 N/m) impedance control beats admittance control",
-    "In stiff contact admittance control keeps oscillating",
+    "In stiff contact (3200 N/m) impedance control beats admittance",
+    "In stiff contact admittance control keeps oscillating while impedance",
     "At an intermediate stiffness (1300 N/m) some n in (0, 1) beats both",
     "The best fixed n decreases as the stiffness rises",
     "Arm, soft wall (10 N/m): n = 1 gives a better error than n = 0",
     "Arm, stiff wall (3200 N/m): n = 0 gives a better error than n = 1",
     "Arm, intermediate wall (1400 N/m): the hybrid can do better than both",
-    "Arm, stiff wall: the error along the wall stays around a millimetre",
-    "1-DOF: the adaptive hybrid beats both pure controllers at 10, 700, 2100 and 3200",
-    "1-DOF: the adaptive hybrid is comparable to the best fixed n",
-    "1-DOF: the network's n follows the best fixed n",
-    "Figs 6.10–6.11 — 1-DOF, piecewise-constant",
-    "A network trained at the known stiffness (1600 N/m) beats the best fixed n",
+    "1-DOF: the adaptive hybrid beats both pure controllers in at least 90",
+    "1-DOF: the adaptive hybrid is comparable to the best fixed n at each",
+    "Figs 6.10–6.11 — 1-DOF, piecewise-constant k_e, unit steps: on fresh",
+    "Arm, piecewise-constant k_e (10 → 3000 → 300 → 2000 N/m), 0.5 m",
+    "A network trained at the known stiffness (1600 N/m) beats the best",
 ];
 
 /// Claims the report states and that do not hold here: the findings of docs/CLAIMS.md.
 const FINDINGS: &[&str] = &[
-    "arm: the adaptive hybrid beats both pure controllers at 10, 700, 2100 and 3200",
-    "arm: the adaptive hybrid is comparable to the best fixed n",
-    "Figs 6.12–6.13 — 1-DOF, exponential",
-    "Figs 6.14–6.15 — arm, from 4500 N/m",
-    "1-DOF at 5000 N/m (outside the training range)",
-    "1-DOF, increased uncertainty: the adaptive hybrid beats both",
+    "1-DOF: the network's n settles near the best fixed n at each",
+    "arm: the adaptive hybrid beats both pure controllers in at least 80 %",
+    "arm: the adaptive hybrid is comparable to the best fixed n at each",
+    "Arm: in soft contact (10 N/m) the network chooses pure admittance —",
+    "Arm: along the wall the adaptive hybrid's largest error is around 1",
+    "Figs 6.12–6.13 — 1-DOF, exponential k_e, one unit step: on fresh",
+    "Figs 6.14–6.15 — arm, from 4500 N/m exponentially softer, 0.7 m step:",
+    "Arm, k_e drifting 3000 → 10 → 3000 N/m, one 0.5 m step: on fresh",
+    "1-DOF at 5000 N/m (outside the training range): the adaptive hybrid",
+    "1-DOF, increased uncertainty: the adaptive hybrid beats both pure",
     "1-DOF, increased uncertainty: the adaptive hybrid performs similarly",
-    "arm, increased uncertainty: the adaptive hybrid beats both",
-    "arm, increased uncertainty: the adaptive hybrid performs similarly",
-    "1-DOF: the step-trained policy beats both pure controllers on ramp",
-    "arm: the step-trained policy beats both pure controllers on ramp",
+    "arm, increased uncertainty: the adaptive hybrid beats both pure",
+    "arm, increased uncertainty: the adaptive hybrid performs similarly to",
+    "1-DOF: the step-trained policy beats both pure controllers in at",
+    "arm: the step-trained policy beats both pure controllers in at least",
+    "1-DOF, recommended policy: beats both pure controllers",
+    "1-DOF, recommended policy: its median J",
+    "1-DOF, thesis procedure policy: beats both",
+    "1-DOF, thesis procedure policy: its median J",
+    "arm, thesis procedure policy: beats both",
+    "arm, thesis procedure policy: its median J",
+    "arm, recommended protocol, not shipped policy: beats both",
+    "arm, recommended protocol, not shipped policy: its median J",
 ];
 
 #[test]
@@ -55,7 +66,7 @@ fn claims_of_the_full_run_hold_and_findings_are_stated() {
             "reproduce",
             "-q",
             "--only",
-            "fixed,trained,varying,robustness,specialised,profiles",
+            "fixed,trained,heldout,varying,robustness,specialised,profiles",
             "--out",
         ])
         .arg(&out)
@@ -108,4 +119,28 @@ fn claims_of_the_full_run_hold_and_findings_are_stated() {
             .collect::<Vec<_>>()
     );
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+    // The held-out counts of docs/TRAINING.md: the recommended 1-DOF network meets the win
+    // target at 19 of the 22 held-out stiffnesses and the ratio target at 21; the thesis
+    // procedure's at 17 and 17.
+    for (prefix, count) in [
+        (
+            "1-DOF, recommended policy: beats both",
+            "19 of 22 stiffnesses meet",
+        ),
+        (
+            "1-DOF, recommended policy: its median J",
+            "21 of 22 stiffnesses within",
+        ),
+        (
+            "1-DOF, thesis procedure policy: beats both",
+            "17 of 22 stiffnesses meet",
+        ),
+        (
+            "1-DOF, thesis procedure policy: its median J",
+            "17 of 22 stiffnesses within",
+        ),
+    ] {
+        let c = claims.iter().find(|c| c.0.starts_with(prefix)).unwrap();
+        assert!(c.2.contains(count), "{prefix}: {}", c.2);
+    }
 }
