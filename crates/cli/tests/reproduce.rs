@@ -59,7 +59,7 @@ fn quick_report_is_complete_and_self_contained() {
     );
 }
 
-/// The "adaptive" column of the trained-policy table.
+/// The "adaptive median J" column of the trained-policy table (over the fresh seeds).
 fn adaptive_costs(report: &serde_json::Value) -> Vec<String> {
     let s = report["sections"]
         .as_array()
@@ -72,8 +72,8 @@ fn adaptive_costs(report: &serde_json::Value) -> Vec<String> {
         .as_array()
         .unwrap()
         .iter()
-        .position(|h| h == "adaptive")
-        .expect("an adaptive column");
+        .position(|h| h == "adaptive median J")
+        .expect("an adaptive median J column");
     t["rows"]
         .as_array()
         .unwrap()
