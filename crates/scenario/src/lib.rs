@@ -1,7 +1,7 @@
 //! # impadm-scenario — scenario files
 //!
 //! A scenario is a TOML file describing one or more runs of a plant under a controller. Keys not
-//! given take the thesis's nominal values (SPEC §3), so a few lines suffice:
+//! given take the thesis's nominal values (thesis §2.7), so a few lines suffice:
 //!
 //! ```toml
 //! plant = "mass"

@@ -1,4 +1,4 @@
-//! The experiments of SPEC §9, each producing one report section.
+//! The thesis's experiments, each producing one report section.
 
 use super::report::{Claim, FigureRef, Section, Table};
 use super::{Ctx, kv_table};
@@ -612,7 +612,7 @@ pub fn parameter_tables() -> Vec<Table> {
     let a = impadm::arm::ArmSetup::nominal(0.0);
     vec![
         kv_table(
-            "1-DOF (thesis §2.7, SPEC §3)",
+            "1-DOF (thesis §2.7)",
             &[
                 ("m, m̂ (kg)", format!("{}, {}", m.plant.mass, m.model_mass)),
                 (
@@ -646,7 +646,7 @@ pub fn parameter_tables() -> Vec<Table> {
             ],
         ),
         kv_table(
-            "2-DOF arm (thesis §3.3, SPEC §6)",
+            "2-DOF arm (thesis §3.3)",
             &[
                 (
                     "M1, M2, m1, m2 (kg)",

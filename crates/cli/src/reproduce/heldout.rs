@@ -250,11 +250,7 @@ fn figure(
 pub fn section(ctx: &Ctx) -> Result<Section> {
     let id = "heldout";
     let dir = ctx.section_dir(id)?;
-    let seeds: Vec<u64> = if ctx.quick {
-        SEEDS.take(3).collect()
-    } else {
-        SEEDS.collect()
-    };
+    let seeds = super::fresh_seeds::seeds(ctx);
     let mut s = Section {
         id: id.into(),
         title: "3a. Out of sample: fresh noise seeds and held-out stiffnesses".into(),

@@ -1,4 +1,4 @@
-//! `impadm reproduce`: every experiment of the thesis (SPEC §9) in one command, into an HTML
+//! `impadm reproduce`: every experiment of the thesis in one command, into an HTML
 //! report with the thesis's stated outcome next to what we measure.
 
 mod experiments;

@@ -54,7 +54,7 @@ fn stability_map(
     })
 }
 
-/// 8. Stability maps of the switched system (SPEC §9 item 7; thesis §2.6.2, §4.2).
+/// 8. Stability maps of the switched system (thesis §2.6.2, §4.2).
 pub fn stability_maps(ctx: &Ctx) -> Result<Section> {
     let id = "stability";
     let mut s = Section {

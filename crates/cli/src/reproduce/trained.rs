@@ -1,11 +1,11 @@
 //! Section 3: the recommended adaptive hybrid against fixed controllers at fixed stiffnesses
 //! (figs 6.1 to 6.9), one figure run per stiffness on a fresh noise seed, and the thesis's
-//! sentences checked over [`super::heldout::SEEDS`].
+//! sentences checked over [`super::heldout::SEEDS`] (via `fresh_seeds::seeds`).
 
 use super::Ctx;
 use super::experiments::{claim, cost_table, mean_duty, named, run_scenario_with};
 use super::fresh_seeds::{self, Study, duties};
-use super::heldout::{SEEDS, targets};
+use super::heldout::targets;
 use super::report::{Section, Table};
 use anyhow::Result;
 use impadm_scenario::PlantKind;
@@ -21,11 +21,7 @@ fn max_tangential(r: &crate::simulate::RunResult) -> f64 {
 /// The section.
 pub fn section(ctx: &Ctx) -> Result<Section> {
     let id = "trained";
-    let seeds: Vec<u64> = if ctx.quick {
-        SEEDS.take(3).collect()
-    } else {
-        SEEDS.collect()
-    };
+    let seeds = fresh_seeds::seeds(ctx);
     let mut s = Section {
         id: id.into(),
         title: "3. The trained adaptive hybrid against fixed controllers".into(),

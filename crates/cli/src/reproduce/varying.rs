@@ -37,11 +37,7 @@ pub fn time_varying(ctx: &Ctx) -> Result<Section> {
         ),
     ];
     let res = compare_all(ctx, &mut s, &files, false)?;
-    let seeds: Vec<u64> = if ctx.quick {
-        super::heldout::SEEDS.take(3).collect()
-    } else {
-        super::heldout::SEEDS.collect()
-    };
+    let seeds = super::fresh_seeds::seeds(ctx);
     let mut rows = Vec::new();
     for ((rel, caption), (_, r)) in files.iter().zip(&res) {
         let (b, text) = beats_both(r);
