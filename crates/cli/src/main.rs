@@ -60,10 +60,10 @@ enum Command {
     Sweep(sweep::Args),
     /// Reproduce every experiment of the thesis into an HTML report (`DIR/index.html`).
     ///
-    /// Runs the thesis's experiments (SPEC §9) for both plants with the shipped scenario files and
-    /// trained weights, and writes one section per thesis figure group: plots, cost tables, the
-    /// thesis's stated outcome next to what we measured, and whether each claim holds. The page
-    /// is self-contained (no network), images are referenced relatively.
+    /// Runs the thesis's experiments (docs/MODEL.md §15) for both plants with the shipped scenario
+    /// files and trained weights, and writes one section per thesis figure group: plots, cost
+    /// tables, the thesis's stated outcome next to what we measured, and whether each claim holds.
+    /// The page is self-contained (no network), images are referenced relatively.
     Reproduce(reproduce::Args),
     /// Map the spectral radius ρ of the closed loop over stiffness, duty, period and delay.
     ///

@@ -288,7 +288,7 @@ fn set_overrides_every_run() {
         .unwrap();
     assert!(st.success());
     let s = summary(tmp.path());
-    // GOLDEN.md: impedance at 10 N/m, noise off: 2.6156e-4.
+    // MODEL §15 (independent reference values): impedance at 10 N/m, noise off: 2.6156e-4.
     let j = s["runs"][0]["cost"].as_f64().unwrap();
     assert!((j / 2.6156e-4 - 1.0).abs() < 0.01, "impedance J = {j}");
 }

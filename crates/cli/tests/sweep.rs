@@ -191,7 +191,7 @@ fn a_sweep_replaces_the_earlier_sweeps_files() {
     );
 }
 
-/// SPEC §2: "the same seed gives the same run bit for bit, on any thread count".
+/// MODEL §3: "the same seed gives the same run bit for bit, on any thread count".
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let tmp = tempfile::tempdir().unwrap();

@@ -125,7 +125,7 @@ fn table(m: &Map) -> String {
         .join("; ")
 }
 
-/// Thesis §5.2.2 / §6.1, SPEC §10: "the best fixed n falls as k_e rises (about 1 at 10 N/m,
+/// Thesis §5.2.2 / §6.1, MODEL §15: "the best fixed n falls as k_e rises (about 1 at 10 N/m,
 /// about 0.4 at 3200 N/m)". Non-increasing is checked up to one quantisation step (0.05): the
 /// cost is flat near its minimum, so neighbouring duties trade places with the noise.
 fn optimal_duty_falls_as_stiffness_rises(plant: Plant) {
@@ -159,13 +159,13 @@ fn claim_the_optimal_duty_falls_as_stiffness_rises() {
     optimal_duty_falls_as_stiffness_rises(Plant::Mass);
 }
 
-/// The same on the 2-DOF arm (SPEC §9 item 2).
+/// The same on the 2-DOF arm (MODEL §15 item 2).
 #[test]
 fn claim_the_arms_optimal_duty_falls_as_stiffness_rises() {
     optimal_duty_falls_as_stiffness_rises(Plant::Arm);
 }
 
-/// Thesis §4.3 (figs 4.8–4.10), SPEC §10: "the hybrid with the best n is at least as good as
+/// Thesis §4.3 (figs 4.8–4.10), MODEL §15: "the hybrid with the best n is at least as good as
 /// both" pure controllers, at every stiffness; and strictly better somewhere in between, where
 /// "the Hybrid System can combine the robustness of Impedance Control in stiff environments with
 /// the accuracy of Admittance Control in soft contact". The pure controllers are separate runs

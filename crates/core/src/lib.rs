@@ -1,7 +1,7 @@
 //! # impadm — the pure core
 //!
 //! Simulation, control and cost of the adaptive hybrid impedance/admittance controller
-//! (Ott, Mukherjee & Nakamura; the source thesis's chapters 2–5), following `SPEC.md`.
+//! (Ott, Mukherjee & Nakamura; the source thesis's chapters 2–5), as `docs/MODEL.md` states it.
 //!
 //! The crate has no files, no printing and no global state. Its pieces:
 //!
@@ -12,7 +12,7 @@
 //!   transfer. The same objects run in a 1 kHz deployment loop.
 //! * [`policy`] — the duty-cycle policies and the quantiser.
 //! * [`sensor`], [`profile`], [`reference`], [`cost`], [`integrate`] — the parts the simulator uses.
-//! * [`sim`] — the one loop that owns time: the two-rate digital loop of SPEC §1.
+//! * [`sim`] — the one loop that owns time: the two-rate digital loop of MODEL §2.
 //! * [`label`] — a finished run's label (converged, oscillating, diverging) from its error
 //!   envelope.
 //! * [`stability`] — the exact period map of the linear closed loop and its spectral radius

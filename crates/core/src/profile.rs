@@ -1,7 +1,7 @@
 //! Time profiles: the commanded virtual position `x_0(t)` and the environment stiffness `k_e(t)`.
 //!
 //! Both are evaluated inside RK4 stages, so evaluation is allocation-free and cheap. Commands have
-//! analytic derivatives and no Dirac impulses: a step has `ẋ_0 = ẍ_0 = 0` for `t > 0` (SPEC §3).
+//! analytic derivatives and no Dirac impulses: a step has `ẋ_0 = ẍ_0 = 0` for `t > 0` (MODEL §6).
 
 use crate::error::{ParamError, finite, non_negative, positive};
 

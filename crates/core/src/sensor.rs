@@ -1,4 +1,4 @@
-//! The force sensor (SPEC §2): the true contact force is kept at the plant-step resolution `h`
+//! The force sensor (MODEL §3): the true contact force is kept at the plant-step resolution `h`
 //! and read `T_d` late (linear interpolation between plant steps when `T_d/h` is not whole; zero
 //! before `t = 0`), plus seeded Gaussian noise of standard deviation `σ` per component, drawn
 //! once per outer sample.

@@ -1,4 +1,4 @@
-//! The simulator: the one loop that owns time (SPEC §1–2, §5).
+//! The simulator: the one loop that owns time (MODEL §2–§3, §10–§11).
 //!
 //! At each outer sample `t_k = kT` the loop reads the exact kinematics and the delayed, noisy
 //! force, asks the controller for its command, and holds that command while it integrates the

@@ -1,4 +1,4 @@
-//! Timing of the two-rate digital loop (SPEC §1, §4).
+//! Timing of the two-rate digital loop (MODEL §2, §9).
 
 use crate::error::{ParamError, positive};
 

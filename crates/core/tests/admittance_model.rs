@@ -1,5 +1,5 @@
 //! The admittance model keeps the desired trajectory continuous when the command steps or bends:
-//! commands carry no Dirac impulses (SPEC §3), as in the reference trajectory.
+//! commands carry no Dirac impulses (MODEL §6), as in the reference trajectory.
 
 use impadm::control::SwitchedLaws;
 use impadm::mass::{MassAdmittance, MassIo, MassKinematics, MassSetup};

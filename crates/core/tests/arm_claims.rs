@@ -4,7 +4,7 @@
 //!
 //! "better error responses for n = 1 in soft environment and for n = 0 in stiff one"; "the
 //! Hybrid Control can interpolate between the responses of Admittance and Impedance Control".
-//! The tangential error along the wall, `t̂ · (p − p_0)`, is reported as well (SPEC §6).
+//! The tangential error along the wall, `t̂ · (p − p_0)`, is reported as well (MODEL §11).
 //!
 //! Run with `--nocapture` to see the whole table.
 
@@ -176,7 +176,7 @@ fn claim_hybrid_interpolates_in_soft_and_stiff_contact() {
 
 #[test]
 fn claim_best_hybrid_at_least_as_good_as_both() {
-    // SPEC §10: "the hybrid with the best n is at least as good as both". At 1400 N/m it is
+    // MODEL §15: "the hybrid with the best n is at least as good as both". At 1400 N/m it is
     // strictly better than both for every n in 0.2…0.8 (measured), so it does not interpolate.
     for ke in STIFFNESSES {
         let best = rows(ke)

@@ -1,5 +1,5 @@
 #![allow(clippy::float_cmp)] // bit-for-bit comparisons are the claim of some tests here
-//! Claims about the arm's controllers (SPEC §4–6):
+//! Claims about the arm's controllers (MODEL §5, §7–§9):
 //!
 //! * with an exact model, no friction, delay or noise, impedance control reproduces the normal
 //!   reference up to the zero-order hold's error, which is first order in `T`;
@@ -108,7 +108,7 @@ fn sampled_point_cost(setup: &ArmSetup) -> f64 {
 #[test]
 fn ideal_impedance_follows_the_normal_reference() {
     // With M̂ = M, no friction, no delay and no noise, the computed torque makes the Cartesian
-    // closed loop exactly the desired impedance against the wall (the reference model of SPEC §5
+    // closed loop exactly the desired impedance against the wall (the reference model of MODEL §10
     // along n̂, and error 0 along t̂) -- except that the torque is held over each sample. What
     // remains is the hold error, which (i) is first order in T, so halving T divides J by ~4,
     // and (ii) is that of the 1-DOF analogue, a point of the arm's Cartesian mass along n̂ with

@@ -1,4 +1,4 @@
-//! Claims about the arm's kinematics (SPEC §6, eq 3.7, 3.13–3.15):
+//! Claims about the arm's kinematics (MODEL §5, eq 3.7, 3.13–3.15):
 //!
 //! * the Jacobian is the derivative of the forward kinematics, and `J̇ q̇` the time derivative of
 //!   `J q̇` along a motion with `q̈ = 0` (central differences: truncation ~ε², rounding ~1e-16/ε);

@@ -1,4 +1,4 @@
-//! Reproducibility (SPEC §2): the same seed gives the same run bit for bit; another seed gives
+//! Reproducibility (MODEL §3): the same seed gives the same run bit for bit; another seed gives
 //! other noise.
 #![allow(clippy::float_cmp)]
 

@@ -1,4 +1,4 @@
-//! The thesis's 1-DOF claims (ch. 2, §4.3; SPEC §5, §10) with nominal parameters: noise on
+//! The thesis's 1-DOF claims (ch. 2, §4.3; MODEL §10, §15) with nominal parameters: noise on
 //! (σ = 1 N, seed 0), delay 2 ms, friction, m̂ = 0.8 kg, step 0 → 0.5 m, 1 s.
 
 mod common;
@@ -8,7 +8,7 @@ use impadm::control::ControllerKind;
 use impadm::mass::MassSetup;
 use impadm::timing::Timing;
 
-/// SPEC §5 / thesis fig 4.6: "Impedance Control can guarantee exactly the behavior described by
+/// MODEL §10 / thesis fig 4.6: "Impedance Control can guarantee exactly the behavior described by
 /// equation 2.19 in absence of uncertainties, delay and uncompensated friction ... in any
 /// environment". What remains is the zero-order hold of the force over T: an O(T) position error,
 /// so J must be small and fall ~4× when T halves. Bound: 2e-7 m² s at T = 1 ms is 1/1000 of the
@@ -132,7 +132,7 @@ fn claim_an_intermediate_duty_beats_both_at_1300() {
 }
 
 /// Thesis §2.7 / §4.3 / §6.1: "as k_e increases the best n decreases" — about 1 at 10 N/m and
-/// about 0.4 at 3200 N/m (SPEC §10). Non-increasing within one 0.05 step over the range.
+/// about 0.4 at 3200 N/m (MODEL §15). Non-increasing within one 0.05 step over the range.
 #[test]
 fn claim_the_best_fixed_duty_falls_as_stiffness_rises() {
     let kes = [10.0, 410.0, 810.0, 1300.0, 2010.0, 2610.0, 3200.0];
@@ -163,8 +163,8 @@ fn claim_the_best_fixed_duty_falls_as_stiffness_rises() {
     }
 }
 
-/// GOLDEN.md: three costs from an independent implementation of the spec (noise off). A
-/// disagreement beyond a few percent means the two read the spec differently.
+/// MODEL §15: three costs from an independent implementation of the model (noise off). A
+/// disagreement beyond a few percent means the two read the model differently.
 #[test]
 fn golden_costs_of_the_independent_implementation() {
     for (ke, kind, golden) in [

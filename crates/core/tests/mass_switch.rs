@@ -1,4 +1,4 @@
-//! The hybrid switch (eq 2.9, SPEC §4): schedule, quantised and held duty, state transfer and
+//! The hybrid switch (eq 2.9, MODEL §9): schedule, quantised and held duty, state transfer and
 //! command continuity at impedance → admittance switches, and the limits n = 0 and n = 1.
 #![allow(clippy::float_cmp)] // bit-for-bit comparisons are the claim
 
@@ -166,7 +166,7 @@ impl DutyPolicy for Wobble {
     }
 }
 
-/// The duty is asked once per period, at its first sample, quantised and held (SPEC §4).
+/// The duty is asked once per period, at its first sample, quantised and held (MODEL §9).
 #[test]
 fn duty_is_quantised_and_held_over_each_period() {
     let s = MassSetup::nominal(700.0);

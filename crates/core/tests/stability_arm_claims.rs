@@ -1,5 +1,5 @@
 //! The stability statements of thesis §2.6.2 (attributed to Ott et al.), checked on the arm's
-//! period maps linearised about the steady state (SPEC §6, §9 item 7), and where the arm
+//! period maps linearised about the steady state (MODEL §5, §14), and where the arm
 //! disagrees.
 //!
 //! > "The stability region of the system decreases as the switching period δ increases. Moreover

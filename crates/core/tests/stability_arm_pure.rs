@@ -1,5 +1,5 @@
 //! The arm's linearised `n = 0` and `n = 1` period maps against closed loops linearised by hand
-//! (SPEC §6, §9 item 7).
+//! (MODEL §5, §14).
 //!
 //! Where the initial configuration at rest is an exact equilibrium — gravity off with the
 //! thesis's model error (`M̂ = 0.8 M`, `m̂ = 0.9 m`, `Ĵ = 0.8 J`), or gravity on with an exact

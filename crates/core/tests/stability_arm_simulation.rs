@@ -1,4 +1,4 @@
-//! The arm's linearised spectral radius decides what long simulations do (SPEC §6, §9 item 7).
+//! The arm's linearised spectral radius decides what long simulations do (MODEL §5, §14).
 //!
 //! * Ordinary runs (`ArmSetup::run_hybrid`) of the nominal arm — model error, gravity, friction
 //!   and noise off, the command held at the contact point, from rest at the initial

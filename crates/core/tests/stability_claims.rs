@@ -1,5 +1,5 @@
 //! The stability statements of thesis §2.6.2 (attributed to Ott et al.), checked on the exact
-//! period maps of the simulator (SPEC §9 item 7).
+//! period maps of the simulator (MODEL §14).
 //!
 //! > "The stability region of the system decreases as the switching period δ increases. Moreover
 //! > instabilities can occur in very stiff environment with n close to one."
@@ -7,7 +7,7 @@
 //! The grid: δ ∈ {5, 10, 20, 40} ms, force delay T_d ∈ {0, 2, 3} ms, k_e up to 24 000 N/m,
 //! friction and noise off, the nominal model (m = 1 kg, m̂ = M_d = 0.8 kg). Duties common to all
 //! four periods are the multiples of 0.2 (P = 5 at δ = 5 ms); δ = 20 ms is also scanned on its
-//! full 1/20 grid. `n = 1` is pure admittance (SPEC §4, §10).
+//! full 1/20 grid. `n = 1` is pure admittance (MODEL §9, §16).
 
 #![allow(clippy::float_cmp)] // grid keys (delay, duty) are the exact values given, compared as such
 

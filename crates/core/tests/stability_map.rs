@@ -1,4 +1,4 @@
-//! The exact period map is the simulator's own map (SPEC §9 item 7).
+//! The exact period map is the simulator's own map (MODEL §14).
 //!
 //! `Φ` is assembled from `Simulation::step`, so running the simulator over many periods from any
 //! state must give `Φ^m z_0` up to the rounding of the matrix products, including across the

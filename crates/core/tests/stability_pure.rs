@@ -1,7 +1,7 @@
-//! `n = 0` and `n = 1` against independently built closed loops (SPEC §9 item 7).
+//! `n = 0` and `n = 1` against independently built closed loops (MODEL §14).
 //!
-//! At `n = 0` the hybrid is pure impedance and at `n = 1` pure admittance (SPEC §4; the thesis's
-//! reset at `n = 1` is not modelled, SPEC §10), so the period map is the sample map to the power
+//! At `n = 0` the hybrid is pure impedance and at `n = 1` pure admittance (MODEL §9; the thesis's
+//! reset at `n = 1` is not modelled, MODEL §16), so the period map is the sample map to the power
 //! `P`. Here the sample map is built by hand, not from `Simulation::step`: RK4 applied to a linear
 //! system `ż = A z` is `z ← R(hA) z` with `R(Z) = I + Z + Z²/2 + Z³/6 + Z⁴/24` (the servo's
 //! first-order-hold set-point is made a state, `ẏ = w`, `ẇ = 0`, which RK4 integrates exactly);

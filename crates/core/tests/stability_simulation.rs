@@ -1,4 +1,4 @@
-//! The spectral radius decides what long simulations do (SPEC §9 item 7, §5).
+//! The spectral radius decides what long simulations do (MODEL §14, §11).
 //!
 //! Ordinary runs — `MassSetup::run`, friction and noise off, a 0.5 m step from rest — over many
 //! seconds: every grid point with `ρ > 1.05` must end as `Fault::Diverged` (bound 10 m, twenty

@@ -8,7 +8,7 @@
 //! by rounding only. Tolerances: 1e-12 m and 1e-12 m/s on the state at every sample (the
 //! rounding of a 0.5 m position is 6e-17 m; 10 000 RK4 steps accumulate ~1e-14); 1e-11 relative
 //! on `J`, which sums squares of `x − x_r`, a difference ~1e-3 of `x`, so it carries the states'
-//! rounding magnified a thousandfold. Anything larger means the kernel reads SPEC §1–5
+//! rounding magnified a thousandfold. Anything larger means the kernel reads MODEL §2–§11
 //! differently from the simulator.
 #![allow(clippy::float_cmp)]
 

@@ -14,7 +14,7 @@ use nalgebra::Vector2;
 /// The model `M_d(p̈_d − p̈_0) + D_d(ṗ_d − ṗ_0) + K_d(p_d − p_0) = F̃` is stepped per environment
 /// axis with the measured force held and the command entering as an input affine over the sample
 /// (exact for piecewise-linear commands); `p_d` and `ṗ_d` stay continuous when the command steps
-/// or bends (no Dirac impulses, SPEC §3).
+/// or bends (no Dirac impulses, MODEL §6).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ArmAdmittance {
     /// `p_d` (m).
@@ -140,7 +140,7 @@ impl ArmLaws {
     }
 }
 
-/// State transfer impedance → admittance in joint space (SPEC §6, the arm's analogue of
+/// State transfer impedance → admittance in joint space (MODEL §9, the arm's analogue of
 /// eq 2.12–2.13): the set-point with which the servo (eq 3.16) produces the impedance torque
 /// `tau` at this instant and, to first order, its rate `tau_rate`:
 /// `q̈ = M̂⁻¹(τ_i + Jᵀ F̃ − Ĉ q̇ − Ĝ)`, `q_d = q + k_p⁻¹(τ_i − Ĉ q̇ − Ĝ + k_v q̇)`,
@@ -256,7 +256,7 @@ impl SwitchedLaws<ArmIo> for ArmLaws {
         };
     }
 
-    /// `(x, ẋ, F̃_x, y, ẏ, F̃_y)` in the base frame, positions relative to `p_c` (SPEC §7).
+    /// `(x, ẋ, F̃_x, y, ẏ, F̃_y)` in the base frame, positions relative to `p_c` (MODEL §12).
     #[inline(always)]
     fn features(&self, i: &IoInput<ArmIo>) -> [f64; 6] {
         let tr = Trig::new(&i.kin.q);

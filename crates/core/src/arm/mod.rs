@@ -1,4 +1,4 @@
-//! The 2-DOF planar arm of thesis ch. 3 (SPEC §6): two revolute joints, two links, an inclined
+//! The 2-DOF planar arm of thesis ch. 3 (MODEL §5): two revolute joints, two links, an inclined
 //! frictionless wall.
 //!
 //! * [`ArmDynamics`] — `M(q) q̈ + C(q, q̇) q̇ + G(q) = τ + τ_ext + τ_f` (eq 3.1–3.4, 3.18).
@@ -214,7 +214,7 @@ impl ArmTarget {
 }
 
 /// The wall's geometry: normal `n̂ = (cos α, −sin α)`, tangent `t̂ = (sin α, cos α)`, through the
-/// contact point `p_c` (SPEC §6). `R = [n̂ t̂]` maps the environment frame to the base frame.
+/// contact point `p_c` (MODEL §5). `R = [n̂ t̂]` maps the environment frame to the base frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wall {
     angle: f64,

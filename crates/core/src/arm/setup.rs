@@ -36,7 +36,7 @@ pub struct ArmSetup {
 }
 
 impl ArmSetup {
-    /// The thesis's nominal 2-DOF experiment (§3.3, SPEC §6) at constant stiffness `ke`:
+    /// The thesis's nominal 2-DOF experiment (§3.3, MODEL §5) at constant stiffness `ke`:
     /// `q(0) = (90°, −120°)`, α = 45°, model `M̂ = 0.8 M, m̂ = 0.9 m, Ĵ = 0.8 J`, friction on,
     /// a step of 0.5 m along `n̂` at `t = 0`, 1 s, seed 0.
     pub fn nominal(ke: f64) -> Self {
@@ -54,7 +54,7 @@ impl ArmSetup {
         }
     }
 
-    /// The ideal case (SPEC §5, the 2-DOF analogue of thesis fig 4.6): exact model, no friction,
+    /// The ideal case (MODEL §10, the 2-DOF analogue of thesis fig 4.6): exact model, no friction,
     /// no delay, no noise.
     pub fn ideal(ke: f64) -> Self {
         let mut s = Self::nominal(ke);

@@ -1,4 +1,4 @@
-//! The hybrid switch (eq 2.9, SPEC §4).
+//! The hybrid switch (eq 2.9, MODEL §9).
 //!
 //! Time is cut into switching periods of `P = δ/T` samples. At a period's first sample the duty
 //! policy picks `n`, quantised to `n_a = floor(nP + 0.5)` admittance samples and held. The first

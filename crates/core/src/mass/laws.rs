@@ -13,7 +13,7 @@ use nalgebra::Matrix2;
 /// (held over the sample) and by the command, which enters as `M_d ẍ_0 + D_d ẋ_0 + K_d x_0` — an
 /// input affine in time over the sample for piecewise-linear commands, discretised exactly. `x_d`
 /// and `ẋ_d` stay continuous when the command steps or bends, as the reference's `x_r` does
-/// (SPEC §3: commands carry no Dirac impulses).
+/// (MODEL §6: commands carry no Dirac impulses).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct MassAdmittance {
     /// `x_d` (m).

@@ -1,4 +1,4 @@
-//! The 1-DOF system of thesis ch. 2 (SPEC §3): a mass in contact with a bilateral spring.
+//! The 1-DOF system of thesis ch. 2 (MODEL §4): a mass in contact with a bilateral spring.
 //!
 //! * [`MassPlant`] — `m ẍ = F + F_ext + F_f` (eq 2.17), `F_ext = −k_e(t) x` (eq 2.11),
 //!   `F_f = −c_v ẋ − F_c sign(ẋ)` (eq 2.18), with the drive's PD servo (eq 2.6) in admittance.

@@ -28,7 +28,7 @@ pub struct MassSetup {
 }
 
 impl MassSetup {
-    /// The thesis's nominal 1-DOF experiment (§2.7, SPEC §3) at constant stiffness `ke`, a step
+    /// The thesis's nominal 1-DOF experiment (§2.7, MODEL §4) at constant stiffness `ke`, a step
     /// of 0.5 m at `t = 0`, 1 s, seed 0.
     pub fn nominal(ke: f64) -> Self {
         Self {
@@ -42,7 +42,7 @@ impl MassSetup {
         }
     }
 
-    /// The ideal case (SPEC §5, thesis fig 4.6): `m̂ = m`, no friction, no delay, no noise.
+    /// The ideal case (MODEL §10, thesis fig 4.6): `m̂ = m`, no friction, no delay, no noise.
     pub fn ideal(ke: f64) -> Self {
         let mut s = Self::nominal(ke);
         s.model_mass = s.plant.mass;

@@ -1,4 +1,4 @@
-//! Duty-cycle policies (SPEC §7) and the quantiser (SPEC §4).
+//! Duty-cycle policies (MODEL §12) and the quantiser (MODEL §9).
 //!
 //! A policy is asked once per switching period, at the period's first sample, with that sample's
 //! time and feature vector (1-DOF: `x, ẋ, F̃`); the hybrid quantises and holds its answer.

@@ -1,4 +1,4 @@
-//! The neural duty-cycle policy (thesis eq 5.1–5.3, 5.9; SPEC §7).
+//! The neural duty-cycle policy (thesis eq 5.1–5.3, 5.9; MODEL §12).
 //!
 //! `h_k = σ(Σ_i w_ik u_i + b_h)` for four hidden units sharing one bias, `y = σ(Σ_k w_k h_k + b_o)`,
 //! `n = sin²(w_f y)`, with `σ(z) = 1/(1 + e^{−z})` (eq 4.8, `a = 1`, `c = 0`). Inputs: 1-DOF

@@ -1,4 +1,4 @@
-//! The arm's period map, linearised about its periodic steady state (SPEC §6, §9 item 7).
+//! The arm's period map, linearised about its periodic steady state (MODEL §5, §14).
 //!
 //! The arm's closed loop is nonlinear (`M(q)`, `C(q, q̇)`, `G(q)`, the Jacobian, the inverse
 //! kinematics), so its period map `F` is not linear. With Coulomb friction and noise off, a

@@ -5,7 +5,7 @@
 //! eq 4.6 vanish for `x_0 = 0`. An independent model next to the exact map of the simulator: it
 //! shows what the force delay, the 1 kHz sampling with its holds, the model-mass error in the
 //! impedance phase and the measured (backward-difference) transfer change — and, at `n = 1`,
-//! the reset the thesis's model has and the simulator does not (SPEC §10).
+//! the reset the thesis's model has and the simulator does not (MODEL §9, §16).
 
 use super::eigen::spectral_radius;
 use super::period::linear_setup;

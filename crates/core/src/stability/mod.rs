@@ -1,4 +1,4 @@
-//! Stability of the switched closed loop (thesis §2.6.2, §4.2 eq 4.2–4.7; SPEC §9 item 7).
+//! Stability of the switched closed loop (thesis §2.6.2, §4.2 eq 4.2–4.7; MODEL §14).
 //!
 //! With Coulomb friction and force noise off, a constant stiffness `k_e` and the command at
 //! `x_0 = 0`, the hybrid with a fixed duty cycle `n` is a linear, `δ`-periodic system. Its
@@ -25,8 +25,8 @@
 //!   always equals `−k_e x` and, for a delay that is a whole number of plant steps, its oldest
 //!   is never read: each of these adds one zero eigenvalue;
 //! * only for `n = 1`: the admittance model's state `(x_d, ẋ_d)`, which carries
-//!   over (pure admittance, SPEC §4 — the thesis's per-period reset at `n = 1` is not modelled,
-//!   SPEC §10). For `n < 1` each period starts in impedance, which drops it (eq 2.16), and a
+//!   over (pure admittance, MODEL §9 — the thesis's per-period reset at `n = 1` is not modelled,
+//!   MODEL §16). For `n < 1` each period starts in impedance, which drops it (eq 2.16), and a
 //!   fresh transfer (eq 2.12–2.14) rebuilds it within the period: it is not a state of `Φ`.
 //!
 //! The last impedance command (the hybrid's memory for the transfer's backward difference `Ḟ_i`)
@@ -37,10 +37,10 @@
 //! `⌊T_d/h⌋ + 4` (plus 2 for `n = 1`): 24 or 26 at `T_d = 2 ms`, `h = 0.1 ms`.
 //!
 //! **Decision** ([`linear_setup`]): the analysis takes the setup's plant, model, gains, clocks
-//! and delay as they are and removes only what is not linear and time-invariant: Coulomb
-//! friction (`F_c = 0`), the force noise (`σ = 0`), the command (`x_0 ≡ 0`). Viscous friction
-//! `c_v` is linear and stays; SPEC §9's "no friction" is a setup with `c_v = 0` too. A
-//! time-varying stiffness is an error. The duty is quantised as the controller does (SPEC §4).
+//! and delay as they are and removes only what is not linear and time-invariant: Coulomb friction
+//! (`F_c = 0`), the force noise (`σ = 0`), the command (`x_0 ≡ 0`). Viscous friction `c_v` is
+//! linear and stays; the case "without friction" is a setup with `c_v = 0` too (MODEL §14). A
+//! time-varying stiffness is an error. The duty is quantised as the controller does (MODEL §9).
 //!
 //! # The thesis's model ([`continuous_model_map`])
 //!

@@ -1,4 +1,4 @@
-//! Offline training of the neural duty policy (thesis §5.2, §5.4; SPEC §8).
+//! Offline training of the neural duty policy (thesis §5.2, §5.4; MODEL §13).
 //!
 //! * [`set`] — the training set: a plant, the stiffnesses and steps, one noise stream per run.
 //! * [`fitness`] — `F = max(R_fwd, R_bwd)` (eq 5.6–5.8) with the scalar simulator, the reference.

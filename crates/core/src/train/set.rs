@@ -1,4 +1,4 @@
-//! The training set (thesis §5.2.1–5.2.3, §5.4; SPEC §8): a plant template, the stiffnesses and
+//! The training set (thesis §5.2.1–5.2.3, §5.4; MODEL §13): a plant template, the stiffnesses and
 //! the command steps, each pair one run with its own fixed noise stream.
 //!
 //! Run `j = r·K·S + i·S + d` is noise draw `r` (of `D` draws) of stiffness `i` (of `K`) with
@@ -126,12 +126,12 @@ impl TrainingSet {
         }
     }
 
-    /// The thesis's 1-DOF set with the nominal mass (SPEC §3).
+    /// The thesis's 1-DOF set with the nominal mass (MODEL §4).
     pub fn thesis_mass() -> Self {
         Self::thesis(PlantTemplate::Mass(MassSetup::nominal(10.0)))
     }
 
-    /// The thesis's 2-DOF set with the nominal arm (SPEC §6).
+    /// The thesis's 2-DOF set with the nominal arm (MODEL §5).
     pub fn thesis_arm() -> Self {
         Self::thesis(PlantTemplate::Arm(ArmSetup::nominal(10.0)))
     }

@@ -2,10 +2,10 @@
 //! stepped together in structure-of-arrays lanes.
 //!
 //! It transcribes, lane by lane, what [`crate::sim::simulate`] computes for
-//! [`crate::control::Hybrid`] with [`crate::arm::ArmLaws`] on [`crate::arm::ArmPlant`] (SPEC §6):
-//! the dynamics of eq 3.1–3.4 with joint friction and the wall, the computed-torque impedance
-//! law (eq 3.12), the Cartesian admittance model with inverse kinematics and the joint servo
-//! (eq 3.13–3.16), the joint-space transfer, the delayed noisy force sensor and the cost. The
+//! [`crate::control::Hybrid`] with [`crate::arm::ArmLaws`] on [`crate::arm::ArmPlant`] (MODEL §5,
+//! §7–§9): the dynamics of eq 3.1–3.4 with joint friction and the wall, the computed-torque
+//! impedance law (eq 3.12), the Cartesian admittance model with inverse kinematics and the joint
+//! servo (eq 3.13–3.16), the joint-space transfer, the delayed noisy force sensor and the cost. The
 //! differences are rounding only: sines, cosines and `atan2` come from the vectorised
 //! [`super::vmath`] (within 2 ulp of libm), within a plant step they rotate from the step's
 //! first stage, and the configuration's sines and cosines at the end of a plant step are reused
@@ -697,7 +697,7 @@ impl ArmKernel {
         out
     }
 
-    /// The joint-space transfer (SPEC §6) and the admittance state it gives, relative to the
+    /// The joint-space transfer (MODEL §9) and the admittance state it gives, relative to the
     /// command: `e = FK(q_d) − p_0`, `ė = J(q_d) q̇_d − ṗ_0`.
     #[allow(clippy::too_many_arguments)] // one argument per symbol of the transfer
     #[inline(always)]

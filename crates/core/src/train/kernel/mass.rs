@@ -2,9 +2,9 @@
 //! policy, stepped together in structure-of-arrays lanes.
 //!
 //! It computes, lane by lane, what [`crate::sim::simulate`] computes for
-//! [`crate::control::Hybrid`] on [`crate::mass::MassPlant`] (SPEC §1–5): the same RK4 stages with
-//! the friction sign of each stage, the same delay line, the same noise draws, the same transfer
-//! and the same cost sum. Only the grouping of the acceleration's terms differs (they are
+//! [`crate::control::Hybrid`] on [`crate::mass::MassPlant`] (MODEL §2–§11): the same RK4 stages
+//! with the friction sign of each stage, the same delay line, the same noise draws, the same
+//! transfer and the same cost sum. Only the grouping of the acceleration's terms differs (they are
 //! collected per sample into `ẍ = c(τ) + c_x x + c_v v − φ sign(v)`, with fused multiply-adds
 //! where the build targets FMA), so the results agree with the scalar simulator to rounding
 //! (tests: 1e-12 m on the states, ~1e-12 relative on the costs). What makes it fast:

@@ -1,4 +1,5 @@
-//! A genetic algorithm with MATLAB `ga`'s default semantics (SPEC §8), every setting configurable.
+//! A genetic algorithm with MATLAB `ga`'s default semantics (MODEL §13), every setting
+//! configurable.
 //!
 //! Per generation, from the current population and its scores:
 //! * **rank scaling** (`fitscalingrank`): the individual of rank `r` gets expectation `1/√r`,
