@@ -1,5 +1,5 @@
 //! The report's claims that hold in the full run (docs/CLAIMS.md), checked on the full-mode
-//! sections that run in seconds: fixed duty cycles, the trained policies, the held-out grid,
+//! sections that run in seconds: fixed duty cycles, the reset at n = 1, the trained policies, the held-out grid,
 //! time-varying stiffness, robustness, specialised training and command profiles. (The optimal-n and
 //! stability sections' claims are checked by `sweep_claims.rs` and `stability_claims.rs` /
 //! `stability_arm_claims.rs` in the core crate, on the same computations.)
@@ -27,6 +27,8 @@ const HOLD: &[&str] = &[
     "Figs 6.10–6.11 — 1-DOF, piecewise-constant k_e, unit steps: on fresh",
     "Arm, piecewise-constant k_e (10 → 3000 → 300 → 2000 N/m), 0.5 m",
     "A network trained at the known stiffness (1600 N/m) beats the best",
+    "1-DOF: the reset makes n = 1 better behaved than pure admittance in stiff",
+    "1-DOF: the reset enlarges the stable range of n = 1",
 ];
 
 /// Claims the report states and that do not hold here: the findings of docs/CLAIMS.md.
@@ -54,6 +56,10 @@ const FINDINGS: &[&str] = &[
     "arm, thesis procedure policy: its median J",
     "arm, recommended protocol, not shipped policy: beats both",
     "arm, recommended protocol, not shipped policy: its median J",
+    "1-DOF: at 10 N/m the reset makes n = 1 better than pure admittance",
+    "arm: at 10 N/m the reset makes n = 1 better than pure admittance",
+    "arm: the reset makes n = 1 better behaved than pure admittance in stiff",
+    "arm: the reset enlarges the stable range of n = 1",
 ];
 
 #[test]
@@ -66,7 +72,7 @@ fn claims_of_the_full_run_hold_and_findings_are_stated() {
             "reproduce",
             "-q",
             "--only",
-            "fixed,trained,heldout,varying,robustness,specialised,profiles",
+            "fixed,full_duty,trained,heldout,varying,robustness,specialised,profiles",
             "--out",
         ])
         .arg(&out)

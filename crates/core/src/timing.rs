@@ -1,5 +1,6 @@
 //! Timing of the two-rate digital loop (SPEC §1, §4).
 
+use crate::control::FullDuty;
 use crate::error::{ParamError, positive};
 
 /// The clocks: outer controller period `T`, plant/servo substeps per sample, switching period
@@ -12,6 +13,9 @@ pub struct Timing {
     pub substeps: u32,
     /// `P = δ / T`, outer samples per switching period.
     pub period_samples: u32,
+    /// What a hybrid period with `n = 1` does at its boundary (default: continue, pure
+    /// admittance; [`FullDuty::Reset`]: the thesis's reset).
+    pub full_duty: FullDuty,
 }
 
 impl Timing {
@@ -20,6 +24,7 @@ impl Timing {
         sample_period: 1e-3,
         substeps: 10,
         period_samples: 20,
+        full_duty: FullDuty::Admittance,
     };
 
     /// Builds the clocks from `T`, the substep count and `δ`, checking that `δ` is a whole
@@ -53,6 +58,7 @@ impl Timing {
             sample_period,
             substeps,
             period_samples: p as u32,
+            full_duty: FullDuty::Admittance,
         })
     }
 

@@ -38,8 +38,13 @@ fn controller_updates_do_not_allocate() {
     let mut hybrid = Hybrid::new(laws, FixedDuty(0.6), 20);
     let mut imp = ImpedanceControl::new(laws);
     let mut adm = AdmittanceControl::new(laws);
+    // n = 1 with the thesis's reset: a transfer at every period boundary.
+    let mut reset =
+        Hybrid::new(laws, FixedDuty(1.0), 20).with_full_duty(impadm::control::FullDuty::Reset);
     let info = allocation_counter::measure(|| {
-        std::hint::black_box(drive(&mut hybrid) + drive(&mut imp) + drive(&mut adm));
+        std::hint::black_box(
+            drive(&mut hybrid) + drive(&mut imp) + drive(&mut adm) + drive(&mut reset),
+        );
     });
     assert_eq!(info.count_total, 0, "{info:?}");
 }

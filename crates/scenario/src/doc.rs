@@ -239,6 +239,21 @@ pub struct ControllerDoc {
     /// `δ`, the switching period (s); a whole multiple of the sample period. Default 0.02.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub period: Option<f64>,
+    /// What the hybrid does in a period with `n = 1`: `"admittance"` (default: the model
+    /// continues, pure admittance) or `"reset"` (the thesis's §2.6.2: the model restarts from the
+    /// transfer at every period boundary).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub full_duty: Option<FullDutyDoc>,
+}
+
+/// `controller.full_duty`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FullDutyDoc {
+    /// `n = 1` is pure admittance.
+    Admittance,
+    /// `n = 1` restarts the admittance model from the transfer every period.
+    Reset,
 }
 
 /// `[environment]`.

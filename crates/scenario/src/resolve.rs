@@ -6,7 +6,7 @@ use crate::weights::{WeightsFile, parse_map_csv};
 use impadm::ParamError;
 use impadm::Timing;
 use impadm::arm::{ArmParams, ArmServo, ArmSetup, ArmTarget, JointFriction};
-use impadm::control::ControllerSpec;
+use impadm::control::{ControllerSpec, FullDuty};
 use impadm::error::finite;
 use impadm::mass::{MassParams, MassSetup, ServoGains};
 use impadm::policy::{FixedDuty, MapPolicy, Policy};
@@ -68,6 +68,13 @@ fn sim_config(doc: &RunDoc, default_bound: f64) -> Result<SimConfig, ParamError>
             e.within("timing")
         }
     })?;
+    let timing = Timing {
+        full_duty: match doc.controller.full_duty {
+            None | Some(FullDutyDoc::Admittance) => FullDuty::Admittance,
+            Some(FullDutyDoc::Reset) => FullDuty::Reset,
+        },
+        ..timing
+    };
     let duration = doc.duration.unwrap_or(1.0);
     let samples = timing.samples_in(duration)?;
     Ok(SimConfig {
@@ -384,6 +391,10 @@ fn resolved_common(
         servo: ServoDoc::default(),
         controller: ControllerDoc {
             period: Some(sim.timing.switching_period()),
+            full_duty: match sim.timing.full_duty {
+                FullDuty::Admittance => None,
+                FullDuty::Reset => Some(FullDutyDoc::Reset),
+            },
             ..controller
         },
         environment: doc.environment.clone(),

@@ -20,6 +20,7 @@ pub fn all() -> Vec<Experiment> {
     vec![
         ("fixed", "fixed duty cycles", fixed_duty),
         ("optimal", "optimal fixed duty", optimal_map),
+        ("full_duty", "the reset at n = 1", super::full_duty::section),
         ("trained", "trained policy", super::trained::section),
         ("heldout", "out of sample", super::heldout::section),
         (

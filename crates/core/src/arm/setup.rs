@@ -157,8 +157,8 @@ impl ArmSetup {
         observer: &mut O,
     ) -> Result<Outcome, ParamError> {
         self.validate()?;
-        let period = self.sim.timing.period_samples;
-        let mut c = AnyController::new(self.laws(), spec, period, "x, ẋ, F_x, y, ẏ, F_y")?;
+        let mut c =
+            AnyController::new(self.laws(), spec, &self.sim.timing, "x, ẋ, F_x, y, ẏ, F_y")?;
         Ok(self.run_with(&mut c, observer))
     }
 
@@ -168,7 +168,7 @@ impl ArmSetup {
         policy: D,
         observer: &mut O,
     ) -> Outcome {
-        let mut c = Hybrid::new(self.laws(), policy, self.sim.timing.period_samples);
+        let mut c = Hybrid::for_timing(self.laws(), policy, &self.sim.timing);
         self.run_with(&mut c, observer)
     }
 

@@ -7,11 +7,40 @@
 //! computed at that sample and its backward difference, so the command is continuous; at
 //! admittance → impedance the admittance state is dropped (eq 2.16). An admittance sample with no
 //! previous sample (the run's first) starts the model at the plant state.
+//!
+//! What `n = 1` means is a choice ([`FullDuty`]). By default a period that is all admittance
+//! continues the model from the previous sample: `n = 1` is pure admittance. With
+//! [`FullDuty::Reset`] it is the thesis's `n = 1` (§2.6.2): at every period boundary the model is
+//! restarted by the transfer from the impedance command at that instant, so the impedance law acts
+//! for one instant per period (the state map `S_ai S_ia` of eq 2.14/2.16 in continuous time) and
+//! the command itself stays the admittance set-point. For `n < 1` the two are the same schedule.
 
 use super::{ControlError, Controller, Phase, SwitchedLaws};
 use crate::lin::Lin;
 use crate::plant::{Interface, IoCommand, IoInput};
 use crate::policy::{DutyPolicy, quantize};
+
+/// What a switching period with `n = 1` (all admittance samples) does at its boundary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FullDuty {
+    /// The admittance model continues across the boundary: `n = 1` is pure admittance.
+    #[default]
+    Admittance,
+    /// The thesis's reset (§2.6.2): at each period boundary the admittance model restarts from
+    /// the transfer (eq 2.12–2.14) of the impedance command at that sample and its backward
+    /// difference, as if an impedance phase of zero length preceded it.
+    Reset,
+}
+
+impl FullDuty {
+    /// `"admittance"` or `"reset"`, as a scenario writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            FullDuty::Admittance => "admittance",
+            FullDuty::Reset => "reset",
+        }
+    }
+}
 
 /// The hybrid impedance/admittance controller with duty policy `D`.
 #[derive(Debug, Clone)]
@@ -19,6 +48,8 @@ pub struct Hybrid<L: SwitchedLaws<I>, I: Interface, D> {
     laws: L,
     policy: D,
     period: u32,
+    /// What a period with `n = 1` does at its boundary.
+    full_duty: FullDuty,
     /// Sample index within the current period.
     slot: u32,
     /// Admittance samples in the current period.
@@ -27,8 +58,11 @@ pub struct Hybrid<L: SwitchedLaws<I>, I: Interface, D> {
     last: Option<Phase>,
     /// The admittance state, valid while `last == Some(Admittance)`.
     adm: Option<L::Admittance>,
-    /// The impedance command computed at the previous sample.
+    /// The impedance command computed at the previous impedance sample (with
+    /// [`FullDuty::Reset`], at every sample).
     last_effort: I::Effort,
+    /// Whether `last_effort` holds a command computed since the start (or was set).
+    effort_valid: bool,
 }
 
 impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
@@ -45,12 +79,31 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
             laws,
             policy,
             period: period_samples,
+            full_duty: FullDuty::Admittance,
             slot: 0,
             adm_samples: 0,
             last: None,
             adm: None,
             last_effort: I::Effort::zero(),
+            effort_valid: false,
         }
+    }
+
+    /// The hybrid the clocks `timing` describe: switching every `timing.period_samples`
+    /// samples, with `timing.full_duty` semantics at `n = 1`.
+    pub fn for_timing(laws: L, policy: D, timing: &crate::timing::Timing) -> Self {
+        Self::new(laws, policy, timing.period_samples).with_full_duty(timing.full_duty)
+    }
+
+    /// The same hybrid with `full_duty` semantics for periods with `n = 1`.
+    pub fn with_full_duty(mut self, full_duty: FullDuty) -> Self {
+        self.full_duty = full_duty;
+        self
+    }
+
+    /// What a period with `n = 1` does at its boundary.
+    pub fn full_duty(&self) -> FullDuty {
+        self.full_duty
     }
 
     /// The duty policy.
@@ -77,7 +130,8 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
     }
 
     /// The impedance command computed at the most recent impedance sample (zero before the
-    /// first); the transfer's backward difference `Ḟ_i` reads it.
+    /// first; with [`FullDuty::Reset`], at the most recent sample); the transfer's backward
+    /// difference `Ḟ_i` reads it.
     pub fn last_effort(&self) -> I::Effort {
         self.last_effort
     }
@@ -86,18 +140,29 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
     /// impedance sample overwrites it; only an impedance → admittance switch reads it.
     pub fn set_last_effort(&mut self, effort: I::Effort) {
         self.last_effort = effort;
+        self.effort_valid = true;
     }
 
     /// The index of the next sample within its switching period (`0` at a period boundary).
     pub fn slot(&self) -> u32 {
         self.slot
     }
+
+    /// The admittance state continuing this sample's impedance command and its backward
+    /// difference from the remembered one.
+    #[inline]
+    fn transfer(&self, input: &IoInput<I>) -> L::Admittance {
+        let f = self.laws.impedance(input);
+        let rate = (f - self.last_effort) * (1.0 / self.laws.sample_period());
+        self.laws.transfer(input, f, rate)
+    }
 }
 
 impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L, I, D> {
     #[inline]
     fn update(&mut self, input: &IoInput<I>) -> Result<IoCommand<I>, ControlError> {
-        if self.slot == 0 {
+        let boundary = self.slot == 0;
+        if boundary {
             let n = self
                 .policy
                 .duty(input.t, self.laws.features(input).as_ref());
@@ -111,19 +176,24 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L
         if !admittance {
             let f = self.laws.impedance(input);
             self.last_effort = f;
+            self.effort_valid = true;
             self.last = Some(Phase::Impedance);
             self.adm = None;
             return Ok(IoCommand::<I>::Effort(f));
         }
+        let reset = self.full_duty == FullDuty::Reset;
+        let restart = reset && boundary && self.adm_samples == self.period;
         let mut s = match (self.last, self.adm) {
-            (Some(Phase::Admittance), Some(s)) => s,
-            (Some(Phase::Impedance), _) => {
-                let f = self.laws.impedance(input);
-                let rate = (f - self.last_effort) * (1.0 / self.laws.sample_period());
-                self.laws.transfer(input, f, rate)
-            }
+            (Some(Phase::Admittance), Some(s)) if !restart => s,
+            (Some(Phase::Impedance), _) => self.transfer(input),
+            _ if restart && self.effort_valid => self.transfer(input),
             _ => self.laws.admittance_from_plant(input),
         };
+        if reset {
+            // The next reset's backward difference reads this sample's impedance command.
+            self.last_effort = self.laws.impedance(input);
+            self.effort_valid = true;
+        }
         let sp = self.laws.setpoint(&s, input)?;
         self.laws.advance(&mut s, input);
         self.adm = Some(s);
@@ -145,6 +215,7 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L
         self.last = None;
         self.adm = None;
         self.last_effort = I::Effort::zero();
+        self.effort_valid = false;
         self.policy.reset();
     }
 }

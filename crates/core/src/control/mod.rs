@@ -10,7 +10,7 @@
 
 mod hybrid;
 
-pub use hybrid::Hybrid;
+pub use hybrid::{FullDuty, Hybrid};
 
 use crate::error::FaultReason;
 use crate::plant::{Interface, IoCommand, IoInput};
@@ -223,13 +223,14 @@ pub enum AnyController<L: SwitchedLaws<I>, I: Interface> {
 }
 
 impl<I: Interface, L: SwitchedLaws<I>> AnyController<L, I> {
-    /// The controller `spec` names, over `laws`, switching every `period_samples` samples.
+    /// The controller `spec` names, over `laws`, switching as `timing` says (every
+    /// `timing.period_samples` samples, `timing.full_duty` at `n = 1`).
     /// Checks the policy: a fixed duty in [0, 1]; a network whose input count is the laws'
     /// feature count (`inputs`, named `input_names` in the message).
     pub fn new(
         laws: L,
         spec: &ControllerSpec,
-        period_samples: u32,
+        timing: &crate::timing::Timing,
         input_names: &str,
     ) -> Result<Self, crate::ParamError> {
         use crate::policy::Policy;
@@ -255,7 +256,7 @@ impl<I: Interface, L: SwitchedLaws<I>> AnyController<L, I> {
             ControllerSpec::Impedance => AnyController::Impedance(ImpedanceControl::new(laws)),
             ControllerSpec::Admittance => AnyController::Admittance(AdmittanceControl::new(laws)),
             ControllerSpec::Hybrid(p) => {
-                AnyController::Hybrid(Hybrid::new(laws, p.clone(), period_samples))
+                AnyController::Hybrid(Hybrid::for_timing(laws, p.clone(), timing))
             }
         })
     }

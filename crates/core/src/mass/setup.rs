@@ -121,8 +121,7 @@ impl MassSetup {
         observer: &mut O,
     ) -> Result<Outcome, ParamError> {
         self.validate()?;
-        let period = self.sim.timing.period_samples;
-        let mut c = AnyController::new(self.laws(), spec, period, "x, ẋ, F̃")?;
+        let mut c = AnyController::new(self.laws(), spec, &self.sim.timing, "x, ẋ, F̃")?;
         Ok(self.run_with(&mut c, observer))
     }
 
@@ -132,7 +131,7 @@ impl MassSetup {
         policy: D,
         observer: &mut O,
     ) -> Outcome {
-        let mut c = Hybrid::new(self.laws(), policy, self.sim.timing.period_samples);
+        let mut c = Hybrid::for_timing(self.laws(), policy, &self.sim.timing);
         self.run_with(&mut c, observer)
     }
 

@@ -229,7 +229,7 @@ pub fn arm_period_map_with(
     let adm = quantize(duty, period);
     let plant = lin.plant();
     let task = lin.task();
-    let mut c = Hybrid::new(lin.laws(), FixedDuty(duty), period);
+    let mut c = Hybrid::for_timing(lin.laws(), FixedDuty(duty), &lin.sim.timing);
     let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, adm == period);
     let steps_per_period = period as usize * timing.substeps as usize;
     let coords = ArmCoordinates::new(layout, plant.wall().normal(), steps_per_period);

@@ -46,12 +46,15 @@ impl GridRow {
 }
 
 /// `setup` (either plant) with switching period `period`, force delay `delay` and constant
-/// stiffness `ke`.
+/// stiffness `ke` (its `n = 1` semantics, [`Timing::full_duty`], kept).
 pub fn setup_at<S: Setup>(setup: &S, period: f64, delay: f64, ke: f64) -> Result<S, ParamError> {
     let mut s = setup.clone();
     let sim = s.sim_mut();
     let t = sim.timing;
-    sim.timing = Timing::new(t.sample_period, t.substeps, period)?;
+    sim.timing = Timing {
+        full_duty: t.full_duty,
+        ..Timing::new(t.sample_period, t.substeps, period)?
+    };
     sim.sensor.delay = delay;
     // The analysis runs one period; the setup's own duration only has to hold the delay.
     let min_samples = (delay / t.sample_period).ceil() as usize + 1;

@@ -3,7 +3,7 @@
 
 use super::eigen::{eigenvalues, spectral_radius};
 use super::state::{HybridSim, StateLayout, VectorState, labels, read_state, write_state};
-use crate::control::{Hybrid, SwitchedLaws};
+use crate::control::{FullDuty, Hybrid, SwitchedLaws};
 use crate::error::ParamError;
 use crate::mass::{MassLaws, MassSetup};
 use crate::plant::Plant;
@@ -82,7 +82,7 @@ pub fn period_map(setup: &MassSetup, duty: f64) -> Result<PeriodMap, ParamError>
     let adm = quantize(duty, period);
     let plant = lin.plant();
     let task = lin.task();
-    let mut c = Hybrid::new(lin.laws(), FixedDuty(duty), period);
+    let mut c = Hybrid::for_timing(lin.laws(), FixedDuty(duty), &lin.sim.timing);
     let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, adm == period);
     let matrix = period_matrix(&plant, &mut c, &task, &lin.sim, &layout);
     let mut labels = labels::<<MassLaws as SwitchedLaws<_>>::Admittance>(&layout);
@@ -104,9 +104,11 @@ pub fn spectral_radius_of(setup: &MassSetup, duty: f64) -> Result<f64, ParamErro
 }
 
 /// The components live at a period boundary: plant and delay line always; the admittance state
-/// only if the period starts in admittance (`n = 1`: it carries over); the last impedance
-/// command never for a fixed duty (it is read only at an impedance → admittance switch, and
-/// every period that has one has written it earlier in the same period).
+/// only if the period starts in admittance (`n = 1`: it carries over) without the reset; the
+/// last impedance command only for `n = 1` with the reset ([`FullDuty::Reset`]: the boundary's
+/// transfer differences it), never otherwise for a fixed duty (it is read only at an impedance
+/// → admittance switch, and every period that has one has written it earlier in the same
+/// period).
 pub fn boundary_layout<P, L, D>(
     plant: &P,
     controller: &mut Hybrid<L, P::Io, D>,
@@ -120,8 +122,12 @@ where
     L::Admittance: VectorState,
     D: DutyPolicy,
 {
+    // With the reset (FullDuty::Reset) an all-admittance period restarts the model from the
+    // transfer at its boundary: the model is not carried over, the impedance command of the
+    // boundary's previous sample (the backward difference's other end) is.
+    let reset = admittance_first && controller.full_duty() == FullDuty::Reset;
     let sim = Simulation::new(plant, controller, task, cfg);
-    StateLayout::of(&sim, admittance_first, false)
+    StateLayout::of(&sim, admittance_first && !reset, reset)
 }
 
 /// Runs one switching period of `P` samples from a period boundary with the state `z_in`, and

@@ -223,6 +223,15 @@ impl TrainingSet {
         if self.draws == 0 {
             return Err(ParamError::new("draws", 0.0, "needs at least one draw"));
         }
+        if self.plant.sim().timing.full_duty != crate::control::FullDuty::Admittance {
+            return Err(ParamError {
+                field: "controller.full_duty".into(),
+                value: format!("\"{}\"", self.plant.sim().timing.full_duty.name()),
+                requirement: "the training kernels implement n = 1 as pure admittance only \
+                              (full_duty = \"admittance\")"
+                    .into(),
+            });
+        }
         if self.draws > 1000 {
             return Err(ParamError::new(
                 "draws",
