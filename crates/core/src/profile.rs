@@ -163,7 +163,7 @@ impl CommandProfile {
                 ref times,
                 ref values,
             } => {
-                let pos = match times.iter().rposition(|&ti| t >= ti) {
+                let pos = match last_at_or_before(times, t) {
                     Some(i) => values[i],
                     None => 0.0,
                 };
@@ -214,6 +214,14 @@ fn segments(tau: f64, amplitude: f64, segs: &[(f64, f64)]) -> Ref1 {
         vel: 0.0,
         acc: 0.0,
     }
+}
+
+/// The index of the last of the strictly increasing `times` that is `<= t` (`None` if there is
+/// none, or if `t` is NaN): a binary search, so a table of a million breakpoints costs about 20
+/// comparisons per lookup (it is read in every RK4 stage).
+#[inline]
+fn last_at_or_before(times: &[f64], t: f64) -> Option<usize> {
+    times.partition_point(|&ti| ti <= t).checked_sub(1)
 }
 
 fn check_breakpoints(times: &[f64], n_values: usize) -> Result<(), ParamError> {
@@ -359,7 +367,7 @@ impl Stiffness {
             Stiffness::Piecewise {
                 ref times,
                 ref values,
-            } => match times.iter().rposition(|&ti| t >= ti) {
+            } => match last_at_or_before(times, t) {
                 Some(i) => values[i],
                 None => values[0],
             },
@@ -494,6 +502,53 @@ mod tests {
         };
         assert_eq!(k.at(0.99), 10.0);
         assert_eq!(k.at(1.0), 3000.0);
+    }
+
+    /// The lookup before the binary search: a linear scan from the end.
+    fn linear_lookup(times: &[f64], t: f64) -> Option<usize> {
+        times.iter().rposition(|&ti| t >= ti)
+    }
+
+    #[test]
+    fn table_lookup_matches_the_linear_scan() {
+        let times: Vec<f64> = (0..500).map(|i| 0.01 * f64::from(i) + 0.003).collect();
+        let values: Vec<f64> = (0..500).map(|i| 1.0 + f64::from(i * 7 % 13)).collect();
+        let k = Stiffness::Piecewise {
+            times: times.clone(),
+            values: values.clone(),
+        };
+        let c = CommandProfile::Steps {
+            times: times.clone(),
+            values: values.clone(),
+        };
+        let mut probes: Vec<f64> = (0..60_000).map(|j| 1e-4 * f64::from(j) - 0.5).collect();
+        probes.extend(times.iter().copied()); // exactly at every breakpoint
+        probes.extend(times.iter().map(|t| t - 1e-15));
+        probes.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0]);
+        for &t in &probes {
+            let old = linear_lookup(&times, t);
+            assert_eq!(last_at_or_before(&times, t), old, "t = {t}");
+            assert_eq!(k.at(t), old.map_or(values[0], |i| values[i]), "t = {t}");
+            assert_eq!(c.eval(t).pos, old.map_or(0.0, |i| values[i]), "t = {t}");
+        }
+    }
+
+    #[test]
+    fn a_long_table_is_read_in_logarithmic_time() {
+        // 400 000 breakpoints read 400 000 times: a linear scan does ~8e10 comparisons (minutes),
+        // the binary search ~8e6 (milliseconds).
+        let n = 400_000;
+        let times: Vec<f64> = (0..n).map(|i| 1e-3 * i as f64).collect();
+        let values: Vec<f64> = (0..n).map(|i| (i % 100) as f64).collect();
+        let k = Stiffness::Piecewise { times, values };
+        let started = std::time::Instant::now();
+        let mut sum = 0.0;
+        for j in 0..n {
+            sum += k.at(1e-3 * j as f64 + 5e-4);
+        }
+        assert!(sum > 0.0);
+        let seconds = started.elapsed().as_secs_f64();
+        assert!(seconds < 5.0, "{n} lookups took {seconds} s");
     }
 
     #[test]
