@@ -39,6 +39,24 @@ impl SensorParams {
     }
 }
 
+/// The longest delay line a sensor may keep, in plant-step force samples (2^26: 512 MiB of
+/// forces for the mass, 1 GiB for the arm). [`SimConfig::validate`](crate::sim::SimConfig::validate)
+/// refuses a delay that needs more.
+pub const MAX_DELAY_STEPS: usize = 1 << 26;
+
+/// The length of the delay line for delay `delay` at plant step `h`: `⌊T_d/h⌋ + 2` (as a float,
+/// so that any delay can be checked against [`MAX_DELAY_STEPS`] without overflow).
+pub fn delay_line_len(delay: f64, h: f64) -> f64 {
+    let steps = delay / h;
+    let rounded = steps.round();
+    let whole = if (steps - rounded).abs() < 1e-9 {
+        rounded
+    } else {
+        steps.floor()
+    };
+    whole + 2.0
+}
+
 /// A delayed, noisy force sensor over a fixed ring buffer (allocated once, at construction).
 #[derive(Debug)]
 pub struct ForceSensor<F: Lin> {

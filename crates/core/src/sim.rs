@@ -20,7 +20,7 @@ use crate::lin::Lin;
 use crate::plant::{Input, Interface, IoCommand, Plant};
 use crate::profile::CommandProfile;
 use crate::reference::Reference;
-use crate::sensor::{ForceSensor, SensorParams};
+use crate::sensor::{ForceSensor, MAX_DELAY_STEPS, SensorParams, delay_line_len};
 use crate::target::TargetImpedance;
 use crate::timing::Timing;
 
@@ -54,7 +54,9 @@ impl SimConfig {
         }
     }
 
-    /// Checks the sensor and the bound, and that the delay does not exceed the run.
+    /// Checks the sensor and the bound, that the delay does not exceed the run, and that the
+    /// sensor's delay line stays within [`MAX_DELAY_STEPS`] plant steps (checked before the
+    /// line is allocated, so a huge delay is an error, not a failed allocation).
     pub fn validate(&self) -> Result<(), ParamError> {
         self.sensor.validate()?;
         positive("divergence_bound", self.divergence_bound)?;
@@ -64,6 +66,19 @@ impl SimConfig {
                 "delay",
                 self.sensor.delay,
                 format!("must not exceed the run's duration {duration} s"),
+            ));
+        }
+        let h = self.timing.plant_step();
+        let line = delay_line_len(self.sensor.delay, h);
+        if line > MAX_DELAY_STEPS as f64 {
+            return Err(ParamError::new(
+                "delay",
+                self.sensor.delay,
+                format!(
+                    "needs a delay line of {line:.0} plant steps (T_d/h + 2, h = {h} s); at most \
+                     {MAX_DELAY_STEPS} are allowed, a delay of at most {:.6} s at this step",
+                    (MAX_DELAY_STEPS - 2) as f64 * h
+                ),
             ));
         }
         Ok(())
@@ -418,4 +433,24 @@ where
         sim.step(observer);
     }
     sim.outcome()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_delay_line_past_the_limit_is_refused_before_it_is_allocated() {
+        // 1e5 s of delay in a 1e5 s run: within the run, but 1e9 plant steps (8 GB) of line.
+        let mut cfg = SimConfig::nominal();
+        cfg.samples = 100_000_000;
+        cfg.sensor.delay = 1e5;
+        let e = cfg.validate().unwrap_err();
+        assert_eq!(e.field, "delay");
+        assert!(e.to_string().contains("67108864"), "{e}");
+        // 6 000 s is 6e7 plant steps: within the limit (and not allocated here).
+        cfg.sensor.delay = 6000.0;
+        cfg.validate().unwrap();
+        assert!(delay_line_len(6000.0, cfg.timing.plant_step()) <= MAX_DELAY_STEPS as f64);
+    }
 }
