@@ -62,6 +62,9 @@ pub struct Args {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run even past the limit of 2e10 plant steps (docs/SCENARIO.md, "Limits").
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 /// `--plant`.
@@ -153,6 +156,14 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         set.stiffness = k.clone();
     }
     set.validate().map_err(|e| anyhow!("training set: {e}"))?;
+    // The policy, or the 21 fixed n of --sweep; --seeds adds the pure controllers and every
+    // fixed n, on every seed.
+    let controllers = match (&args.seeds, args.sweep) {
+        (_, true) => 21,
+        (Some(s), false) => 24 * s.0.len(),
+        (None, false) => 1,
+    };
+    crate::budget::check_evaluate(&set, controllers, args.allow_large)?;
     // What the report evaluates, as it records it, and as the user wrote it.
     let (source, given) = match &named {
         Named::Weights(p) | Named::Map(p) => {

@@ -1,6 +1,7 @@
 //! `impadm` — simulate, sweep, train and analyse the adaptive hybrid impedance/admittance
 //! controller. See `impadm --help`.
 
+mod budget;
 mod evaluate;
 mod output;
 mod reproduce;
@@ -27,6 +28,14 @@ use std::process::ExitCode;
 /// anything else in it is refused, naming the entry, and left as it is. While a command runs,
 /// its output is locked (`.<name>.impadm-lock` beside it): a second impadm run into the same
 /// folder is refused.
+///
+/// Limits: before a run, simulate, sweep, stability, evaluate and train estimate their plant
+/// steps (RK4 steps of h = T/substeps), their output and their memory from the resolved
+/// inputs, and refuse past a limit, naming the keys and values that make the estimate: 2e10
+/// plant steps per command (per generation for train), 5e6 rows of trace.csv and 1000 runs per
+/// simulated scenario, 2 GiB of estimated memory. `--allow-large` lifts them. A sensor delay
+/// line longer than 2^26 plant steps is always refused; `--threads` takes 1 to 4 × the cores
+/// (at least 16). See docs/SCENARIO.md, "Limits".
 #[derive(Parser, Debug)]
 #[command(name = "impadm", version, about, long_about, propagate_version = true)]
 struct Cli {

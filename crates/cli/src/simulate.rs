@@ -1,13 +1,14 @@
 //! `impadm simulate`: run a scenario's runs and write trace, summary and plots.
 
 use crate::output::Staging;
-use crate::trace::{ArmRecorder, MassRecorder, Trace};
+use crate::trace::{ARM_COLUMNS, ArmRecorder, MASS_COLUMNS, MassRecorder, Sink, Trace, TraceCsv};
 use anyhow::{Context, Result, bail};
 use impadm::control::ControllerSpec;
 use impadm::policy::Policy;
 use impadm::sim::Outcome;
 use impadm_plot::{Figure, Panel, Series, save_figure};
 use impadm_scenario::{Override, PlantKind, RunDoc, Scenario, Setup, load_file};
+use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -25,9 +26,14 @@ pub struct Args {
     /// `--set runs.<name or index>.sensor.delay=0.003`. Repeatable; applied in order.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Print nothing but errors.
+    /// Print nothing but errors (no progress bar, no table).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run even past the limits on trace rows, plant steps, runs and memory (docs/SCENARIO.md,
+    /// "Limits"): at most 5e6 rows of trace.csv, 2e10 plant steps and 1000 runs per scenario,
+    /// 2 GiB of estimated memory.
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 /// One run's result.
@@ -50,41 +56,77 @@ pub fn load_scenario(path: &Path, sets: &[String]) -> Result<Scenario> {
     load_file(path, &overrides).with_context(|| format!("in scenario {}", path.display()))
 }
 
-/// Runs every run of `scenario`, recording traces.
-pub fn run_all(scenario: &Scenario) -> Result<Vec<RunResult>> {
-    scenario
-        .runs
-        .iter()
-        .map(|run| {
-            let ctx = || format!("run \"{}\"", run.name);
-            let (outcome, trace) = match &run.setup {
-                Setup::Mass(setup) => {
-                    let mut rec = MassRecorder::new(setup.sim.samples);
-                    (
-                        setup
-                            .run_spec(&run.controller, &mut rec)
-                            .with_context(ctx)?,
-                        rec.0,
-                    )
-                }
-                Setup::Arm(setup) => {
-                    let mut rec = ArmRecorder::new(setup);
-                    (
-                        setup
-                            .run_spec(&run.controller, &mut rec)
-                            .with_context(ctx)?,
-                        rec.trace,
-                    )
-                }
-            };
-            Ok(RunResult {
-                name: run.name.clone(),
-                controller: run.controller.clone(),
-                outcome,
-                trace,
-            })
-        })
-        .collect()
+/// Runs every run of `scenario`, streaming every sample to `trace_csv` (if given) and keeping
+/// each run's plot copy (at most [`PLOT_ROWS`](crate::budget::PLOT_ROWS) rows); `bar` counts the
+/// samples.
+pub fn run_all(
+    scenario: &Scenario,
+    trace_csv: Option<&Path>,
+    bar: &ProgressBar,
+) -> Result<Vec<RunResult>> {
+    if scenario.runs.is_empty() {
+        bail!("the scenario has no runs")
+    }
+    let mut csv = trace_csv.map(TraceCsv::create).transpose()?;
+    let mut results = Vec::with_capacity(scenario.runs.len());
+    for run in &scenario.runs {
+        let ctx = || format!("run \"{}\"", run.name);
+        bar.set_message(run.name.clone());
+        let (outcome, trace) = match &run.setup {
+            Setup::Mass(setup) => {
+                let sink = Sink::new(
+                    &MASS_COLUMNS,
+                    setup.sim.samples,
+                    &run.name,
+                    csv.as_mut(),
+                    bar,
+                )?;
+                let mut rec = MassRecorder(sink);
+                let outcome = setup
+                    .run_spec(&run.controller, &mut rec)
+                    .with_context(ctx)?;
+                (outcome, rec.0.finish()?)
+            }
+            Setup::Arm(setup) => {
+                let sink = Sink::new(
+                    &ARM_COLUMNS,
+                    setup.sim.samples,
+                    &run.name,
+                    csv.as_mut(),
+                    bar,
+                )?;
+                let mut rec = ArmRecorder::new(setup, sink);
+                let outcome = setup
+                    .run_spec(&run.controller, &mut rec)
+                    .with_context(ctx)?;
+                (outcome, rec.sink.finish()?)
+            }
+        };
+        results.push(RunResult {
+            name: run.name.clone(),
+            controller: run.controller.clone(),
+            outcome,
+            trace,
+        });
+    }
+    if let Some(c) = csv {
+        c.finish()?;
+    }
+    Ok(results)
+}
+
+/// A progress bar over `samples` samples on stderr (hidden with `quiet`, and by indicatif when
+/// stderr is not a terminal).
+pub fn progress(quiet: bool, samples: f64) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    ProgressBar::new(samples as u64).with_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} {wide_bar} {human_pos}/{human_len} samples, {msg}, ETA {eta}",
+        )
+        .expect("a valid template"),
+    )
 }
 
 pub fn run(args: &Args) -> Result<()> {
@@ -94,6 +136,17 @@ pub fn run(args: &Args) -> Result<()> {
         .iter()
         .map(|p| load_scenario(p, &args.set))
         .collect::<Result<Vec<_>>>()?;
+    // The work and memory of each are estimated, and refused past the limits, before anything
+    // is written.
+    let estimates = args
+        .scenarios
+        .iter()
+        .zip(&scenarios)
+        .map(|(p, s)| {
+            crate::budget::check_simulate(s, args.allow_large)
+                .with_context(|| format!("in scenario {}", p.display()))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let outs = output_folders(&args.scenarios, args.out.as_deref())?;
     // Every output folder is locked and checked (absent, empty or impadm's) before anything
     // runs.
@@ -101,8 +154,18 @@ pub fn run(args: &Args) -> Result<()> {
         .iter()
         .map(|out| Staging::new(out, "simulate"))
         .collect::<Result<Vec<_>>>()?;
-    for ((path, scenario), staging) in args.scenarios.iter().zip(&scenarios).zip(stagings) {
-        let results = run_all(scenario)?;
+    for (((path, scenario), staging), estimate) in args
+        .scenarios
+        .iter()
+        .zip(&scenarios)
+        .zip(stagings)
+        .zip(&estimates)
+    {
+        std::fs::create_dir_all(staging.dir())
+            .with_context(|| format!("cannot create {}", staging.dir().display()))?;
+        let bar = progress(args.quiet, estimate.rows);
+        let results = run_all(scenario, Some(&staging.dir().join("trace.csv")), &bar)?;
+        bar.finish_and_clear();
         let title = scenario.title.clone().unwrap_or_else(|| stem(path));
         write_outputs(staging.dir(), path, scenario, &results, &title)?;
         let done = staging.commit()?;
@@ -148,7 +211,8 @@ fn output_folders(scenarios: &[PathBuf], out: Option<&Path>) -> Result<Vec<PathB
     Ok(outs)
 }
 
-/// Writes the resolved scenario, the trace, the summary and the plots into the folder `dir`.
+/// Writes the resolved scenario, the summary and the plots into the folder `dir` (the trace is
+/// written by [`run_all`]).
 pub fn write_outputs(
     dir: &Path,
     source: &Path,
@@ -162,7 +226,6 @@ pub fn write_outputs(
         std::fs::write(&p, text).with_context(|| format!("cannot write {}", p.display()))
     };
     write("scenario.resolved.toml", resolved_toml(source, scenario)?)?;
-    write_trace_csv(&dir.join("trace.csv"), results)?;
     let summary = Summary::new(source, title, results);
     write(
         "summary.json",
@@ -195,26 +258,6 @@ fn resolved_toml(source: &Path, scenario: &Scenario) -> Result<String> {
         env!("CARGO_PKG_VERSION"),
         source.display()
     ))
-}
-
-fn write_trace_csv(path: &Path, results: &[RunResult]) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
-    let Some(first) = results.first() else {
-        bail!("the scenario has no runs")
-    };
-    let mut header = vec!["run"];
-    header.extend(first.trace.names.iter().copied());
-    w.write_record(&header)?;
-    for r in results {
-        for row in &r.trace.rows {
-            let mut rec = vec![r.name.clone()];
-            rec.extend(row.iter().map(|v| format!("{v:e}")));
-            w.write_record(&rec)?;
-        }
-    }
-    w.flush()?;
-    Ok(())
 }
 
 #[derive(Serialize)]

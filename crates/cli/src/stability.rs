@@ -30,6 +30,10 @@ pub struct Args {
     /// Print nothing but errors (no progress bar, no table).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run even past the limits of 2e10 plant steps and 2 GiB of estimated memory
+    /// (docs/SCENARIO.md, "Limits").
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 /// One grid point, for either plant.
@@ -73,10 +77,12 @@ pub fn run(args: &Args) -> Result<()> {
         .unwrap_or_else(|| PathBuf::from("results").join(&stem));
     let title = config.title.clone().unwrap_or_else(|| stem.clone());
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.map_or(0, NonZeroUsize::get))
+        .num_threads(crate::budget::threads(args.threads.map(NonZeroUsize::get))?)
         .build()
         .context("cannot start the worker threads")?;
     let points = config.points();
+    crate::budget::check_stability(&config, pool.current_num_threads(), args.allow_large)
+        .with_context(|| format!("in config {}", path.display()))?;
     // The output folder is locked and checked before the grid runs.
     let staging = Staging::new(&out, "stability")?;
     let bar = if args.quiet {

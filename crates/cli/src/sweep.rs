@@ -49,6 +49,10 @@ pub struct Args {
     /// Print nothing but errors (no progress bar, no table).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run even past the limits of 2e10 plant steps and 2 GiB of estimated memory
+    /// (docs/SCENARIO.md, "Limits").
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 /// One grid point's result.
@@ -117,9 +121,7 @@ pub fn run(args: &Args) -> Result<()> {
             bail!("--set {}: the key is swept by --grid {}", s.arg, a.arg);
         }
     }
-    if args.threads == Some(0) {
-        bail!("--threads must be at least 1");
-    }
+    let threads = crate::budget::threads(args.threads)?;
     let path = &args.scenario;
     if !path.is_file() {
         bail!("cannot read scenario {}: no such file", path.display());
@@ -128,7 +130,7 @@ pub fn run(args: &Args) -> Result<()> {
         .with_context(|| format!("cannot read scenario {}", path.display()))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
+        .num_threads(threads)
         .build()
         .context("cannot start the worker threads")?;
     let threads = pool.current_num_threads();
@@ -160,6 +162,8 @@ pub fn run(args: &Args) -> Result<()> {
         })
         .collect::<Result<Vec<_>>>()?;
     check_duty_axis(&grid, &points[0])?;
+    crate::budget::check_sweep(&points, threads, args.allow_large)
+        .with_context(|| format!("in scenario {}", path.display()))?;
     let run_names = run_names(&points);
     let stem = path
         .file_stem()

@@ -45,6 +45,11 @@ pub struct Args {
     /// Print nothing but errors (no progress bar).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Start even if one generation passes the limit of 2e10 plant steps or the training set
+    /// needs more than 2 GiB (docs/SCENARIO.md, "Limits"; checked when a training starts, not
+    /// on --resume).
+    #[arg(long)]
+    pub allow_large: bool,
     /// Stop after this many generations of this invocation, leaving a resumable checkpoint
     /// (for tests and time-sliced runs).
     #[arg(long, value_name = "N", hide = true)]
@@ -106,6 +111,7 @@ const LOG_HEADER: &str =
 
 pub fn run_train(args: &Args) -> Result<()> {
     if let Some(n) = args.threads {
+        let n = crate::budget::threads(Some(n))?;
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()
@@ -185,6 +191,8 @@ fn fresh(args: &Args) -> Result<Start> {
         .as_ref()
         .ok_or_else(|| anyhow!("give a training configuration (CONFIG) or --resume DIR"))?;
     let config = load_config(path, args.seed)?;
+    crate::budget::check_train(&config.set, &config.plan.optimizer, args.allow_large)
+        .with_context(|| format!("in {}", path.display()))?;
     let stem = path
         .file_stem()
         .map_or_else(|| "train".into(), |s| s.to_string_lossy().into_owned());

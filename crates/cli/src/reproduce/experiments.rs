@@ -3,7 +3,7 @@
 use super::report::{Claim, FigureRef, Section, Table};
 use super::{Ctx, kv_table};
 use crate::simulate::{RunResult, load_scenario, run_all, write_outputs};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use impadm::RunLabel;
 use impadm::control::ControllerSpec;
 use impadm::policy::{FixedDuty, Policy};
@@ -183,11 +183,16 @@ pub fn run_scenario_with(
     if best {
         add_best_fixed(ctx, &mut scenario)?;
     }
-    let results = run_all(&scenario)?;
     let stem = Path::new(rel)
         .file_stem()
         .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
     let dir = ctx.section_dir(section)?.join(&stem);
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let results = run_all(
+        &scenario,
+        Some(&dir.join("trace.csv")),
+        &indicatif::ProgressBar::hidden(),
+    )?;
     let title = scenario.title.clone().unwrap_or_else(|| stem.clone());
     write_outputs(&dir, &path, &scenario, &results, &title)?;
     let mut figs = vec![FigureRef {
@@ -442,6 +447,7 @@ pub(super) fn sweep_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<std::
         set: Vec::new(),
         threads: None,
         quiet: true,
+        allow_large: false,
     })?;
     Ok(dir)
 }

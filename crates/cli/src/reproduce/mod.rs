@@ -199,6 +199,7 @@ fn retrain(data: &Path, root: &Path, quick: bool, quiet: bool) -> Result<(PathBu
             resume: None,
             threads: None,
             quiet,
+            allow_large: false,
             stop_after: None,
         })
         .with_context(|| format!("retraining {name}"))?;

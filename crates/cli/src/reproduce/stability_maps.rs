@@ -36,6 +36,7 @@ pub fn stability_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<serde_js
         out: Some(dir.clone()),
         threads: None,
         quiet: true,
+        allow_large: false,
     })?;
     Ok(serde_json::from_str(&std::fs::read_to_string(
         dir.join("summary.json"),
