@@ -10,11 +10,13 @@ use impadm::train::optim::OptimizerSettings;
 use impadm_scenario::stability::{DutyGrid, StabilityConfig};
 use impadm_scenario::{Run, Scenario, Setup};
 
-/// Plant steps (RK4 steps of `h = T/substeps`, all runs together) one command may take: about
-/// 10 to 30 minutes of one core for the mass, more for the arm.
-pub const MAX_STEPS: f64 = 2e10;
-/// Rows of `trace.csv` one scenario of `simulate` may write (about 1.2 GB for the mass, 2.5 GB
-/// for the arm): 5 000 s of simulated time at the nominal 1 kHz.
+/// Plant steps (RK4 steps of `h = T/substeps`, all runs together) one command may take: one to
+/// a few hours of one core for the mass (measured: 3e6 plant steps/s on one loaded core, sweep
+/// of the 1-DOF steps), more for the arm. The largest shipped input, the arm's stability map,
+/// is estimated at 1.5e9.
+pub const MAX_STEPS: f64 = 1e10;
+/// Rows of `trace.csv` one scenario of `simulate` may write (about 0.9 GB for the mass, 1.7 GB
+/// for the arm, at ~17 bytes a value): 5 000 s of simulated time at the nominal 1 kHz.
 pub const MAX_TRACE_ROWS: f64 = 5e6;
 /// Runs in one scenario of `simulate` (each is a series in every plot).
 pub const MAX_RUNS: usize = 1000;
@@ -156,7 +158,7 @@ pub fn check_simulate(scenario: &Scenario, allow: bool) -> Result<SimulateEstima
         bail!(
             "trace.csv would hold {} rows (about {}), more than the {} allowed: run \"{}\" has {}; shorten duration or lengthen timing.sample_period, or {HINT}",
             num(e.rows),
-            bytes(e.rows * trace_columns(&r.setup) as f64 * 23.0),
+            bytes(e.rows * (trace_columns(&r.setup) + 1) as f64 * 17.0),
             num(MAX_TRACE_ROWS),
             r.name,
             length_keys(sim_of(&r.setup))

@@ -62,7 +62,7 @@ pub struct Args {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
-    /// Run even past the limit of 2e10 plant steps (docs/SCENARIO.md, "Limits").
+    /// Run even past the limit of 1e10 plant steps (docs/SCENARIO.md, "Limits").
     #[arg(long)]
     pub allow_large: bool,
 }

@@ -31,7 +31,7 @@ use std::process::ExitCode;
 ///
 /// Limits: before a run, simulate, sweep, stability, evaluate and train estimate their plant
 /// steps (RK4 steps of h = T/substeps), their output and their memory from the resolved
-/// inputs, and refuse past a limit, naming the keys and values that make the estimate: 2e10
+/// inputs, and refuse past a limit, naming the keys and values that make the estimate: 1e10
 /// plant steps per command (per generation for train), 5e6 rows of trace.csv and 1000 runs per
 /// simulated scenario, 2 GiB of estimated memory. `--allow-large` lifts them. A sensor delay
 /// line longer than 2^26 plant steps is always refused; `--threads` takes 1 to 4 × the cores

@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, short)]
     pub quiet: bool,
     /// Run even past the limits on trace rows, plant steps, runs and memory (docs/SCENARIO.md,
-    /// "Limits"): at most 5e6 rows of trace.csv, 2e10 plant steps and 1000 runs per scenario,
+    /// "Limits"): at most 5e6 rows of trace.csv, 1e10 plant steps and 1000 runs per scenario,
     /// 2 GiB of estimated memory.
     #[arg(long)]
     pub allow_large: bool,

@@ -30,7 +30,7 @@ pub struct Args {
     /// Print nothing but errors (no progress bar, no table).
     #[arg(long, short)]
     pub quiet: bool,
-    /// Run even past the limits of 2e10 plant steps and 2 GiB of estimated memory
+    /// Run even past the limits of 1e10 plant steps and 2 GiB of estimated memory
     /// (docs/SCENARIO.md, "Limits").
     #[arg(long)]
     pub allow_large: bool,

@@ -45,7 +45,7 @@ pub struct Args {
     /// Print nothing but errors (no progress bar).
     #[arg(long, short)]
     pub quiet: bool,
-    /// Start even if one generation passes the limit of 2e10 plant steps or the training set
+    /// Start even if one generation passes the limit of 1e10 plant steps or the training set
     /// needs more than 2 GiB (docs/SCENARIO.md, "Limits"; checked when a training starts, not
     /// on --resume).
     #[arg(long)]
