@@ -14,6 +14,7 @@ fn quick_report_is_complete_and_self_contained() {
     let ids: Vec<&str> = sections.iter().map(|s| s["id"].as_str().unwrap()).collect();
     for want in [
         "fixed",
+        "reference",
         "full_duty",
         "trained",
         "varying",

@@ -19,6 +19,11 @@ pub type Experiment = (&'static str, &'static str, fn(&Ctx) -> Result<Section>);
 pub fn all() -> Vec<Experiment> {
     vec![
         ("fixed", "fixed duty cycles", fixed_duty),
+        (
+            "reference",
+            "the reference and the ideal case",
+            super::reference::section,
+        ),
         ("optimal", "optimal fixed duty", optimal_map),
         ("full_duty", "the reset at n = 1", super::full_duty::section),
         ("trained", "trained policy", super::trained::section),

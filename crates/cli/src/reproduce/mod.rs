@@ -6,6 +6,7 @@ mod fresh_seeds;
 mod full_duty;
 mod heldout;
 mod profiles;
+mod reference;
 mod report;
 mod robustness;
 mod specialised;
@@ -40,7 +41,7 @@ pub struct Args {
     /// of the scenarios that use them are kept in `DIR/retrained/`.
     #[arg(long)]
     pub retrain: bool,
-    /// Run only these sections (comma-separated ids: fixed, optimal, full_duty, trained, heldout, varying,
+    /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, trained, heldout, varying,
     /// robustness, specialised, profiles, stability).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,
