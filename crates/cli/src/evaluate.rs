@@ -29,7 +29,12 @@ pub struct Args {
     #[arg(long, value_name = "CONFIG")]
     pub config: Option<PathBuf>,
     /// Evaluate the hybrid with this fixed duty cycle n ∈ [0, 1].
-    #[arg(long, value_name = "N", conflicts_with_all = ["policy", "sweep"])]
+    #[arg(
+        long,
+        value_name = "N",
+        conflicts_with_all = ["policy", "sweep"],
+        allow_negative_numbers = true
+    )]
     pub duty: Option<f64>,
     /// Evaluate every fixed n = 0, 0.05, …, 1: the best single n, and the per-stiffness optimal
     /// n (which knows k_e). Writes the JSON report `<stem>.json` and the map
@@ -38,7 +43,12 @@ pub struct Args {
     #[arg(long, conflicts_with = "policy")]
     pub sweep: bool,
     /// Replace the set's stiffnesses (N/m), e.g. `--stiffness 700,1500,2100,5000`.
-    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        allow_negative_numbers = true
+    )]
     pub stiffness: Option<Vec<f64>>,
     /// Out-of-sample evaluation: run the policy and every fixed n = 0, 0.05, …, 1 on these noise
     /// seeds (common random numbers: every controller meets the same noise), and report per

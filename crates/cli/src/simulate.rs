@@ -94,6 +94,11 @@ pub fn run(args: &Args) -> Result<()> {
         .iter()
         .map(|p| load_scenario(p, &args.set))
         .collect::<Result<Vec<_>>>()?;
+    for (path, s) in args.scenarios.iter().zip(&scenarios) {
+        for w in &s.warnings {
+            eprintln!("warning: in scenario {}: {w}", path.display());
+        }
+    }
     let outs = output_folders(&args.scenarios, args.out.as_deref())?;
     // Every output folder is locked and checked (absent, empty or impadm's) before anything
     // runs.
@@ -163,7 +168,7 @@ pub fn write_outputs(
     };
     write("scenario.resolved.toml", resolved_toml(source, scenario)?)?;
     write_trace_csv(&dir.join("trace.csv"), results)?;
-    let summary = Summary::new(source, title, results);
+    let summary = Summary::new(source, title, scenario, results);
     write(
         "summary.json",
         serde_json::to_string_pretty(&summary)? + "\n",
@@ -230,7 +235,15 @@ struct RunSummary {
     name: String,
     controller: &'static str,
     policy: Option<&'static str>,
+    /// The fixed duty the run holds: `controller.duty` rounded to the switching period's
+    /// `1/P` grid (with `controller.period = T`, `P = 1`, so any duty above ½ runs as 1).
     duty: Option<f64>,
+    /// `controller.duty` as written, where it differs from the duty the run holds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    requested_duty: Option<f64>,
+    /// Admittance samples per switching period at that duty, of `P`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    duty_samples: Option<[u32; 2]>,
     /// J = ½∫(x − x_r)² dt (m² s); null if the run did not finish.
     cost: Option<f64>,
     /// Finished inside the divergence bound (it may still oscillate or grow: see `label`).
@@ -260,17 +273,28 @@ pub fn spec_names(spec: &ControllerSpec) -> (&'static str, Option<&'static str>,
 }
 
 impl Summary {
-    fn new(source: &Path, title: &str, results: &[RunResult]) -> Self {
+    fn new(source: &Path, title: &str, scenario: &Scenario, results: &[RunResult]) -> Self {
         let runs = results
             .iter()
-            .map(|r| {
-                let (controller, policy, duty) = spec_names(&r.controller);
+            .zip(&scenario.runs)
+            .map(|(r, run)| {
+                let (controller, policy, requested) = spec_names(&r.controller);
+                let p = match &run.setup {
+                    Setup::Mass(s) => s.sim.timing.period_samples,
+                    Setup::Arm(s) => s.sim.timing.period_samples,
+                };
+                let held = requested.map(|n| impadm::policy::quantize(n, p));
+                let duty = held.map(|a| f64::from(a) / f64::from(p));
+                #[allow(clippy::float_cmp)] // the same number, exactly
+                let requested_duty = requested.filter(|&n| Some(n) != duty);
                 let o = &r.outcome;
                 RunSummary {
                     name: r.name.clone(),
                     controller,
                     policy,
                     duty,
+                    requested_duty,
+                    duty_samples: held.map(|a| [a, p]),
                     cost: o.cost,
                     stable: o.stable(),
                     label: o.label.as_str(),

@@ -46,11 +46,34 @@ struct Row {
     converged: bool,
 }
 
+impl Row {
+    /// Stable: `ρ < 1` about a linearisation point that was found. A point whose fixed-point
+    /// iteration did not converge is not called stable, whatever its `ρ`.
+    fn stable(&self) -> bool {
+        self.converged && self.rho < 1.0
+    }
+
+    /// `ρ` as the stability verdict reads it: infinite where the point is not known stable
+    /// by convergence.
+    fn verdict_rho(&self) -> f64 {
+        if self.converged {
+            self.rho
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// The columns after `period,delay,stiffness,duty,rho`.
 fn extra_columns(plant: PlantKind) -> &'static [&'static str] {
     match plant {
         PlantKind::Mass => &["rho_eq46"],
-        PlantKind::Arm => &["normal_offset", "tangential_offset", "fixed_point_residual"],
+        PlantKind::Arm => &[
+            "normal_offset",
+            "tangential_offset",
+            "fixed_point_residual",
+            "converged",
+        ],
     }
 }
 
@@ -117,7 +140,7 @@ fn compute(config: &StabilityConfig, tick: &(dyn Fn() + Sync)) -> Result<Vec<Row
         DutyGrid::List(l) => Duties::List(l),
     };
     let (k, p, d) = (&config.stiffness, &config.periods, &config.delays);
-    Ok(match &config.setup {
+    let rows: Vec<Row> = match &config.setup {
         Setup::Mass(s) => rho_grid_observed(s, k, duties, p, d, &|_| tick())?
             .into_iter()
             .map(|r| Row {
@@ -144,7 +167,36 @@ fn compute(config: &StabilityConfig, tick: &(dyn Fn() + Sync)) -> Result<Vec<Row
                 })
                 .collect()
         }
-    })
+    };
+    refuse_non_finite(config.plant, &rows)?;
+    Ok(rows)
+}
+
+/// A point whose `ρ` or linearisation point is not a finite number means the settings are
+/// beyond what the analysis resolves (issue 11 item 7: `ρ = inf` and NaN offsets were written
+/// as results, and such a point could be counted stable): refused, naming the point.
+fn refuse_non_finite(plant: PlantKind, rows: &[Row]) -> Result<()> {
+    let names = extra_columns(plant);
+    for r in rows {
+        let bad: Vec<String> = std::iter::once(("rho", r.rho))
+            .chain(names.iter().copied().zip(r.extra.iter().copied()))
+            .filter(|(_, v)| !v.is_finite())
+            .map(|(n, v)| format!("{n} = {v}"))
+            .collect();
+        if !bad.is_empty() {
+            bail!(
+                "the grid point period = {} s, delay = {} s, stiffness = {} N/m, duty = {} gives {}: \
+                 these settings are beyond what the stability analysis resolves; change the \
+                 [grid] or the plant's values",
+                r.period,
+                r.delay,
+                r.stiffness,
+                r.duty,
+                bad.join(", ")
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The rows of one `(δ, T_d)` map, stiffness-major.
@@ -252,6 +304,9 @@ fn csv_text(plant: PlantKind, rows: &[Row]) -> String {
         for v in &r.extra {
             let _ = write!(s, ",{v}");
         }
+        if plant == PlantKind::Arm {
+            s.push_str(if r.converged { ",1" } else { ",0" });
+        }
         s.push('\n');
     }
     s
@@ -260,7 +315,7 @@ fn csv_text(plant: PlantKind, rows: &[Row]) -> String {
 /// The largest duty with every duty from the first to it stable, per stiffness.
 fn max_stable(b: &Block<'_>, n_ke: usize) -> Vec<Option<f64>> {
     (0..n_ke)
-        .map(|i| max_stable_in(b.at(i).iter().map(|r| (r.duty, r.rho))))
+        .map(|i| max_stable_in(b.at(i).iter().map(|r| (r.duty, r.verdict_rho()))))
         .collect()
 }
 
@@ -423,7 +478,7 @@ impl Summary {
                     period: b.period,
                     delay: b.delay,
                     points: b.rows.len(),
-                    stable_points: b.rows.iter().filter(|r| r.rho < 1.0).count(),
+                    stable_points: b.rows.iter().filter(|r| r.stable()).count(),
                     rho_min: b.rows.iter().map(|r| r.rho).fold(f64::INFINITY, f64::min),
                     rho_max: finite_or_none(b.rows.iter().map(|r| r.rho).fold(0.0, f64::max)),
                     max_stable_duty: config
@@ -437,7 +492,7 @@ impl Summary {
                         .map(|&(j, duty)| DutyStiffness {
                             duty,
                             stiffness: (0..n_ke)
-                                .find(|&i| b.at(i)[j].rho >= 1.0)
+                                .find(|&i| !b.at(i)[j].stable())
                                 .map(|i| config.stiffness[i]),
                         })
                         .collect(),
@@ -476,7 +531,7 @@ impl Summary {
             },
             columns,
             points: rows.len(),
-            stable_points: rows.iter().filter(|r| r.rho < 1.0).count(),
+            stable_points: rows.iter().filter(|r| r.stable()).count(),
             maps,
             linearisation,
         }
@@ -492,7 +547,7 @@ fn table(title: &str, config: &StabilityConfig, rows: &[Row]) -> String {
         "δ (ms)", "T_d (ms)", "stable points", "min ρ", "max ρ"
     );
     for b in blocks(config, rows) {
-        let stable = b.rows.iter().filter(|r| r.rho < 1.0).count();
+        let stable = b.rows.iter().filter(|r| r.stable()).count();
         let (lo, hi) = b.rows.iter().fold((f64::INFINITY, 0.0f64), |(a, c), r| {
             (a.min(r.rho), c.max(r.rho))
         });
@@ -507,4 +562,54 @@ fn table(title: &str, config: &StabilityConfig, rows: &[Row]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(rho: f64, extra: Vec<f64>, converged: bool) -> Row {
+        Row {
+            period: 0.02,
+            delay: 0.002,
+            stiffness: 1400.0,
+            duty: 0.5,
+            rho,
+            extra,
+            converged,
+        }
+    }
+
+    /// Issue 11 item 7: a point with `ρ = inf` or NaN offsets was written as a result; it is
+    /// refused, naming the point and the value.
+    #[test]
+    fn non_finite_points_are_refused_naming_them() {
+        let ok = row(0.5, vec![0.0, 0.01, 1e-12], true);
+        assert!(refuse_non_finite(PlantKind::Arm, std::slice::from_ref(&ok)).is_ok());
+        let e = refuse_non_finite(
+            PlantKind::Mass,
+            &[ok.clone(), row(f64::INFINITY, vec![0.9], true)],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("rho = inf") && e.contains("stiffness = 1400"),
+            "{e}"
+        );
+        let e = refuse_non_finite(PlantKind::Arm, &[row(0.5, vec![f64::NAN, 0.0, 0.0], true)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("normal_offset = NaN") && e.contains("duty = 0.5"),
+            "{e}"
+        );
+    }
+
+    /// Issue 11 item 7: an unconverged point with `ρ < 1` was counted stable.
+    #[test]
+    fn an_unconverged_point_is_not_stable() {
+        assert!(row(0.5, vec![], true).stable());
+        assert!(!row(0.5, vec![], false).stable());
+        assert!(!row(f64::NAN, vec![], true).stable());
+    }
 }

@@ -160,6 +160,22 @@ pub fn run(args: &Args) -> Result<()> {
         })
         .collect::<Result<Vec<_>>>()?;
     check_duty_axis(&grid, &points[0])?;
+    // Each distinct warning once, not once per point, and at most a few.
+    let mut warned: Vec<&String> = Vec::new();
+    for w in points.iter().flat_map(|p| &p.warnings) {
+        if !warned.contains(&w) {
+            warned.push(w);
+        }
+    }
+    for w in warned.iter().take(3) {
+        eprintln!("warning: in scenario {}: {w}", path.display());
+    }
+    if warned.len() > 3 {
+        eprintln!(
+            "warning: and {} more like it at other grid points",
+            warned.len() - 3
+        );
+    }
     let run_names = run_names(&points);
     let stem = path
         .file_stem()

@@ -34,7 +34,7 @@ pub struct Args {
     #[arg(long, short, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// The optimiser's seed (overrides the configuration's `seed`).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Continue the training whose checkpoint is in DIR (and write there).
     #[arg(long, value_name = "DIR", conflicts_with = "out")]
@@ -53,7 +53,8 @@ pub struct Args {
 
 /// The checkpoint file's format name and version.
 const FORMAT: &str = "impadm-train-checkpoint";
-const VERSION: u32 = 1;
+/// Version 2: the checksum covers the whole checkpoint, not only the trainer's state.
+const VERSION: u32 = 2;
 
 /// `checkpoint.json`.
 #[derive(Serialize, Deserialize)]
@@ -70,9 +71,17 @@ struct Checkpoint {
     log_rows: u64,
     /// Wall time spent so far, over all invocations (s).
     wall_time_s: f64,
-    /// FNV-1a 64 of the trainer's JSON, so a damaged or edited state is refused.
+    /// FNV-1a 64 of `log_rows`, `config`, `source` and the trainer's JSON (see [`checksum`]),
+    /// so a damaged or edited checkpoint is refused.
     checksum: String,
     trainer: Trainer,
+}
+
+/// The checksum of a checkpoint: of its `log_rows`, configuration and source as well as the
+/// trainer's state (issue 11 item 7: `log_rows` was not covered, so an edited count resumed
+/// with the log cut to the wrong length). The wall time, a statistic, is not covered.
+fn checksum(log_rows: u64, config: &str, source: &str, state: &str) -> String {
+    fnv1a(&format!("{log_rows}\n{config:?}\n{source:?}\n{state}"))
 }
 
 fn fnv1a(text: &str) -> String {
@@ -105,6 +114,9 @@ const LOG_HEADER: &str =
     "stage,generation,evaluations,best,mean,median,best_so_far,step,restart,elapsed_s";
 
 pub fn run_train(args: &Args) -> Result<()> {
+    if args.threads == Some(0) {
+        bail!("--threads 0: must be at least 1");
+    }
     if let Some(n) = args.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -250,11 +262,19 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
     // Locked before the checkpoint is read: another run into the folder is refused.
     let lock = output::lock(dir)?;
     output::remove_temporaries(dir);
-    let text = fs::read_to_string(&path).with_context(|| {
+    let bytes = fs::read(&path).with_context(|| {
         format!(
             "no checkpoint to resume in {} (cannot read {})",
             dir.display(),
             path.display()
+        )
+    })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        anyhow!(
+            "{} is corrupt (not UTF-8 text: invalid byte at offset {}); delete the folder's \
+             checkpoint.json to start over",
+            path.display(),
+            e.utf8_error().valid_up_to()
         )
     })?;
     let cp: Checkpoint = serde_json::from_str(&text).map_err(|e| {
@@ -272,7 +292,7 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
         );
     }
     let state = serde_json::to_string(&cp.trainer)?;
-    if fnv1a(&state) != cp.checksum {
+    if checksum(cp.log_rows, &cp.config, &cp.source, &state) != cp.checksum {
         bail!(
             "{} is corrupt (its checksum does not match its state); delete it to start over",
             path.display()
@@ -398,7 +418,7 @@ impl TrainObserver<'_> {
             source: self.source.clone(),
             log_rows: self.log_rows,
             wall_time_s: elapsed,
-            checksum: fnv1a(&state),
+            checksum: checksum(self.log_rows, &self.config, &self.source, &state),
             trainer: trainer.clone(),
         };
         write_atomic(

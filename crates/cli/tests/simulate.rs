@@ -372,3 +372,82 @@ fn help_explains_the_command() {
         assert!(text.contains(needle), "help lacks {needle}: {text}");
     }
 }
+
+/// Issue 11 item 7: summary.json showed the requested duty, not the one the run holds: with
+/// `controller.period = T` (one sample a period) the duty is 0 or 1. And a duty given to a
+/// pure controller was ignored without a word.
+#[test]
+fn the_summary_reports_the_effective_duty_and_ignored_keys_are_warned_about() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scn = tmp.path().join("s.toml");
+    std::fs::write(
+        &scn,
+        r#"
+plant = "mass"
+duration = 0.05
+[environment]
+stiffness = 1300
+[[runs]]
+name = "per_sample"
+controller = { kind = "hybrid", duty = 0.6, period = 0.001 }
+[[runs]]
+name = "on_grid"
+controller = { kind = "hybrid", duty = 0.6 }
+[[runs]]
+name = "rounded"
+controller = { kind = "hybrid", duty = 0.62 }
+[[runs]]
+name = "pure"
+controller = { kind = "impedance", duty = 0.3 }
+"#,
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let o = impadm()
+        .arg("simulate")
+        .arg(&scn)
+        .arg("--out")
+        .arg(&out)
+        .arg("-q")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("warning") && e.contains("controller.duty = 0.3") && e.contains("\"pure\""),
+        "{e}"
+    );
+    let s = summary(&out);
+    let runs = s["runs"].as_array().unwrap();
+    assert_eq!(runs[0]["duty"], 1.0, "{}", runs[0]);
+    assert_eq!(runs[0]["requested_duty"], 0.6);
+    assert_eq!(runs[0]["duty_samples"], serde_json::json!([1, 1]));
+    assert_eq!(runs[1]["duty"], 0.6);
+    assert!(runs[1].get("requested_duty").is_none(), "{}", runs[1]);
+    assert_eq!(runs[1]["duty_samples"], serde_json::json!([12, 20]));
+    assert_eq!(runs[2]["duty"], 0.6);
+    assert_eq!(runs[2]["requested_duty"], 0.62);
+    assert!(runs[3]["duty"].is_null());
+}
+
+/// Issue 11 item 7: `duration = 1e-13` ran 0 samples, reported cost 0 and wrote a resolved
+/// file (`duration = 0.0`) that did not load again. It is refused, naming the key and value.
+#[test]
+fn a_run_shorter_than_one_sample_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = impadm()
+        .arg("simulate")
+        .arg(scenarios().join("fig2_11_mass_ke1300.toml"))
+        .args(["--set", "duration=1e-13", "-q", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("duration = 1e-13") && e.contains("one sample"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}

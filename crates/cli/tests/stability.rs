@@ -198,8 +198,9 @@ fn arm_grid_matches_the_core_and_reports_the_linearisation_point() {
     let (header, rows) = read_csv(&out);
     assert_eq!(
         header,
-        "period,delay,stiffness,duty,rho,normal_offset,tangential_offset,fixed_point_residual"
+        "period,delay,stiffness,duty,rho,normal_offset,tangential_offset,fixed_point_residual,converged"
     );
+    assert!(rows.iter().all(|r| r[8].to_bits() == 1.0f64.to_bits()));
     let config = load_stability_file(&cfg).unwrap();
     let Setup::Arm(setup) = &config.setup else {
         panic!("not the arm")
@@ -356,5 +357,41 @@ fn shipped_configs_load() {
         let c = load_stability_file(&repo().join("configs").join(name))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(c.points() > 10_000, "{name}: {} points", c.points());
+    }
+}
+
+/// Issue 11 item 7: an arm point whose fixed-point iteration did not converge was counted
+/// stable when its `ρ` was below 1, and rho.csv did not say which points had not converged.
+#[test]
+fn an_unconverged_arm_point_is_not_stable_and_is_flagged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = format!("{ARM}[linearisation]\nmax_iterations = 1\ntolerance = 1e-300\n");
+    let cfg = write_config(tmp.path(), "arm.toml", &text);
+    let out = tmp.path().join("out");
+    let o = run(&cfg, &out, &["-q"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = read_csv(&out);
+    assert!(header.ends_with(",converged"), "{header}");
+    assert!(
+        rows.iter().all(|r| r[8].to_bits() == 0.0f64.to_bits()),
+        "{rows:?}"
+    );
+    assert!(
+        rows.iter().any(|r| r[4] < 1.0),
+        "no point has rho < 1: {rows:?}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["linearisation"]["not_converged"], rows.len());
+    assert_eq!(s["stable_points"], 0, "{s}");
+    for m in s["maps"].as_array().unwrap() {
+        assert_eq!(m["stable_points"], 0, "{m}");
+        assert!(
+            m["max_stable_duty"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|d| d["duty"].is_null())
+        );
     }
 }

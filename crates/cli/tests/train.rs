@@ -250,6 +250,28 @@ fn corrupt_and_mismatched_checkpoints_are_refused() {
     std::fs::write(&cp_path, edited).unwrap();
     let e = train_fails(&["--resume", s(&out)]);
     assert!(e.contains("checksum"), "{e}");
+    // Issue 11 item 7: `log_rows` is covered by the checksum too (an edited count resumed
+    // with the log cut to the wrong length).
+    let rows = good.split("\"log_rows\":").nth(1).unwrap();
+    let n: u64 = rows[..rows.find(',').unwrap()].parse().unwrap();
+    let edited = good.replacen(
+        &format!("\"log_rows\":{n}"),
+        &format!("\"log_rows\":{}", n - 1),
+        1,
+    );
+    assert_ne!(edited, good);
+    std::fs::write(&cp_path, edited).unwrap();
+    let e = train_fails(&["--resume", s(&out)]);
+    assert!(e.contains("checksum"), "{e}");
+    // Issue 11 item 8: a checkpoint that is not UTF-8 is corrupt, not missing.
+    let mut bytes = good.clone().into_bytes();
+    bytes[10] = 0xff;
+    std::fs::write(&cp_path, bytes).unwrap();
+    let e = train_fails(&["--resume", s(&out)]);
+    assert!(
+        e.contains("is corrupt") && e.contains("UTF-8") && !e.contains("no checkpoint"),
+        "{e}"
+    );
     std::fs::write(&cp_path, "{\"format\": 1}").unwrap();
     let e = train_fails(&["--resume", s(&out)]);
     assert!(e.contains("is corrupt"), "{e}");
@@ -563,4 +585,29 @@ fn every_simd_path_trains_to_the_same_weights() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("IMPADM_SIMD"), "{err}");
     assert!(!tmp.path().join("bad").exists(), "nothing is written");
+}
+
+/// Issue 11 item 7: `--threads 0` was accepted (rayon's "all cores"), and item 8:
+/// `evaluate --duty -0.5` was read as a flag `-0`, not as the value it names.
+#[test]
+fn zero_threads_and_negative_numbers_are_read_as_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = config(tmp.path(), SMALL);
+    let out = tmp.path().join("run");
+    let e = train_fails(&[s(&cfg), "--out", s(&out), "--threads", "0"]);
+    assert!(e.contains("--threads 0") && e.contains("at least 1"), "{e}");
+    assert!(!out.exists());
+    let o = impadm()
+        .args(["evaluate", "--duty", "-0.5", "-q"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(e.contains("--duty -0.5") && e.contains("[0, 1]"), "{e}");
+    let e = train_fails(&[s(&cfg), "--out", s(&out), "--seed", "-3"]);
+    assert!(
+        e.contains("-3") && !e.contains("unexpected argument"),
+        "{e}"
+    );
 }

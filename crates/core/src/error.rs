@@ -39,6 +39,9 @@ fn format_value(v: f64) -> String {
         "nan".into()
     } else if v.is_infinite() {
         if v > 0.0 { "inf".into() } else { "-inf".into() }
+    } else if v != 0.0 && !(1e-6..1e16).contains(&v.abs()) {
+        // `1e-13`, not `0.0000000000001`: the value as a user would write it.
+        format!("{v:e}")
     } else {
         format!("{v}")
     }

@@ -82,6 +82,16 @@ impl Timing {
                 ),
             ));
         }
+        if n < 1.0 {
+            return Err(ParamError::new(
+                "duration",
+                duration,
+                format!(
+                    "is shorter than one sample period ({} s): the run would have no samples",
+                    self.sample_period
+                ),
+            ));
+        }
         if n > 1e8 {
             return Err(ParamError::new(
                 "duration",

@@ -20,6 +20,10 @@ pub struct Scenario {
     pub description: Option<String>,
     /// The runs, in file order.
     pub runs: Vec<Run>,
+    /// Values the document gives that no run uses (for the command to print): e.g.
+    /// `controller.duty` with `controller.kind = "impedance"`. Each names the run, the key and
+    /// the value as written.
+    pub warnings: Vec<String>,
 }
 
 /// One run, ready to simulate.
@@ -73,6 +77,7 @@ pub fn load_str_at(
     let (run_tables, listed) = take_runs(&mut doc)?;
     check_override_targets(overrides, &run_tables)?;
     let mut runs: Vec<Run> = Vec::with_capacity(run_tables.len());
+    let mut warnings = Vec::new();
     for (i, rt) in run_tables.iter().enumerate() {
         let name = rt.get("name").and_then(Value::as_str).map(str::to_string);
         let label = match (&name, listed) {
@@ -88,7 +93,7 @@ pub fn load_str_at(
         {
             o.apply(&mut merged)?;
         }
-        let run = resolve(merged, &label, base)?;
+        let run = resolve(merged, &label, base, &mut warnings)?;
         if runs.iter().any(|r| r.name == run.name) {
             return Err(ScenarioError::schema(
                 &label,
@@ -113,6 +118,7 @@ pub fn load_str_at(
         title: first.and_then(|d| d.title.clone()),
         description: first.and_then(|d| d.description.clone()),
         runs,
+        warnings,
     })
 }
 
@@ -170,19 +176,61 @@ fn deep_merge(base: &mut Table, over: &Table) {
     }
 }
 
+/// `duty`, `map`, `weights` and `policy` choose a hybrid controller's duty: with
+/// `kind = "impedance"` or `"admittance"` they do nothing, which the user should hear.
+fn pure_controller_warnings(c: &ControllerDoc, label: &str, out: &mut Vec<String>) {
+    let kind = match c.kind {
+        ControllerKindDoc::Impedance => "impedance",
+        ControllerKindDoc::Admittance => "admittance",
+        ControllerKindDoc::Hybrid => return,
+    };
+    let given = [
+        ("duty", c.duty.map(|d| d.to_string())),
+        ("map", c.map.as_ref().map(|m| format!("{m:?}"))),
+        ("weights", c.weights.as_ref().map(|w| format!("{w:?}"))),
+        (
+            "policy",
+            c.policy.map(|p| {
+                match p {
+                    PolicyDoc::Fixed => "\"fixed\"",
+                    PolicyDoc::Map => "\"map\"",
+                    PolicyDoc::Neural => "\"neural\"",
+                }
+                .to_string()
+            }),
+        ),
+    ];
+    for (key, value) in given {
+        if let Some(v) = value {
+            let run = if label.is_empty() {
+                String::new()
+            } else {
+                format!("run \"{label}\": ")
+            };
+            out.push(format!(
+                "{run}controller.{key} = {v} is ignored: controller.kind = \"{kind}\" has no \
+                 duty to choose (use kind = \"hybrid\")"
+            ));
+        }
+    }
+}
+
 /// Deserialises, checks and completes one run's document.
-fn resolve(mut merged: Table, label: &str, base: &Path) -> Result<Run, ScenarioError> {
+fn resolve(
+    mut merged: Table,
+    label: &str,
+    base: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<Run, ScenarioError> {
     // `[command]` without `kind` is a step.
     if let Some(Value::Table(c)) = merged.get_mut("command") {
         c.entry("kind")
             .or_insert_with(|| Value::String("step".into()));
     }
-    let doc: RunDoc = serde_path_to_error::deserialize(Value::Table(merged)).map_err(|e| {
-        let key = e.path().to_string();
-        let key = if key == "." { String::new() } else { key };
-        ScenarioError::schema(label, key, e.into_inner().message().to_string())
-    })?;
+    let doc: RunDoc = crate::error::deserialize_named(Value::Table(merged))
+        .map_err(|(key, message)| ScenarioError::schema(label, key, message))?;
     let label = doc.name.clone().unwrap_or_else(|| label.to_string());
+    pure_controller_warnings(&doc.controller, &label, warnings);
     let invalid = |error: ParamError| ScenarioError::Invalid {
         run: label.clone(),
         error,

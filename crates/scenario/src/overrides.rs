@@ -41,7 +41,12 @@ impl Override {
             run = Some(path[1].clone());
             path.drain(..2);
         }
-        let value = parse_value(raw.trim());
+        if raw.contains(['\n', '\r']) {
+            return Err(err(&format!(
+                "the value {raw:?} holds a line break; give one value on one line"
+            )));
+        }
+        let value = parse_value(raw.trim()).map_err(|m| err(&m))?;
         Ok(Self {
             arg: arg.to_string(),
             run,
@@ -81,13 +86,28 @@ impl Override {
     }
 }
 
-fn parse_value(raw: &str) -> Value {
+/// `raw` as one TOML value, or as a string if it is not one; a whole number TOML cannot hold
+/// is refused (it is not a string the user meant). [`Override::parse`] refuses line breaks
+/// first (`v = 1\nw = 2` is two keys, and all but the first were dropped).
+fn parse_value(raw: &str) -> Result<Value, String> {
     match format!("v = {raw}").parse::<Table>() {
-        Ok(mut t) => t
+        Ok(mut t) if t.len() == 1 => Ok(t
             .remove("v")
-            .unwrap_or_else(|| Value::String(raw.to_string())),
-        Err(_) => Value::String(raw.to_string()),
+            .unwrap_or_else(|| Value::String(raw.to_string()))),
+        Ok(_) => Err(format!("`{raw}` is more than one value")),
+        Err(_) if looks_integral(raw) => Err(format!(
+            "`{raw}` is a whole number outside the range of a TOML integer ({} to {})",
+            i64::MIN,
+            i64::MAX
+        )),
+        Err(_) => Ok(Value::String(raw.to_string())),
     }
+}
+
+/// An optional sign, then digits (and `_` between them).
+fn looks_integral(raw: &str) -> bool {
+    let d = raw.strip_prefix(['+', '-']).unwrap_or(raw);
+    d.starts_with(|c: char| c.is_ascii_digit()) && d.chars().all(|c| c.is_ascii_digit() || c == '_')
 }
 
 #[cfg(test)]

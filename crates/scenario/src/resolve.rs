@@ -469,7 +469,10 @@ pub(crate) fn resolve_mass(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
 }
 
 /// Core field names of the arm in radians → the scenario's degree keys.
-fn arm_field(e: ParamError) -> ParamError {
+/// The core's field names for the arm as the scenario file spells them; `scales` are the
+/// `[model]` scales the model's masses came from (`model.point_mass_1` is
+/// `point_mass_scale × arm.point_mass_1`, so the error names the scale and its value).
+fn arm_field(e: ParamError, scales: (f64, f64, f64)) -> ParamError {
     let deg = |e: ParamError, field: &str| {
         let value = e
             .value
@@ -485,6 +488,34 @@ fn arm_field(e: ParamError) -> ParamError {
         "arm.initial_angle_1" => deg(e, "arm.initial_angle_1_deg"),
         "arm.initial_angle_2" => deg(e, "arm.initial_angle_2_deg"),
         "environment.angle" => deg(e, "environment.angle_deg"),
+        f if f.starts_with("model.") => {
+            let (key, scale) = match f {
+                "model.point_mass_1" | "model.point_mass_2" => ("point_mass_scale", scales.0),
+                "model.link_mass_1" | "model.link_mass_2" => ("link_mass_scale", scales.1),
+                "model.motor_inertia_1" | "model.motor_inertia_2" => {
+                    ("motor_inertia_scale", scales.2)
+                }
+                _ => return e,
+            };
+            let arm = f.trim_start_matches("model.");
+            ParamError {
+                field: format!("model.{key}"),
+                value: format!("{scale}"),
+                requirement: format!(
+                    "{} (it scales arm.{arm} into the model's {arm})",
+                    e.requirement
+                ),
+            }
+        }
+        // One gain for both joints in the scenario.
+        "servo.kp_1" | "servo.kp_2" => ParamError {
+            field: "servo.kp".into(),
+            ..e
+        },
+        "servo.kv_1" | "servo.kv_2" => ParamError {
+            field: "servo.kv".into(),
+            ..e
+        },
         // The scenario's [target] is isotropic: both directions come from the same fields.
         f if f.starts_with("target.normal.") || f.starts_with("target.tangential.") => {
             let name = f.rsplit('.').next().unwrap_or(f);
@@ -565,7 +596,7 @@ pub(crate) fn resolve_arm(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
         command: command(&doc.command),
         sim,
     };
-    setup.validate().map_err(arm_field)?;
+    setup.validate().map_err(|e| arm_field(e, scales))?;
     let resolved = RunDoc {
         arm: Some(ArmDoc {
             point_mass_1: Some(arm.point_mass_1),

@@ -27,6 +27,7 @@ use crate::load::{Setup, load_str_at};
 use impadm::ParamError;
 use impadm::Timing;
 use impadm::error::{finite, non_negative};
+use impadm::policy::quantize;
 use impadm::stability::LinearisationOptions;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -276,11 +277,8 @@ pub fn load_stability_str_at(text: &str, base: &Path) -> Result<StabilityConfig,
         .parse::<Table>()
         .map(Value::Table)
         .map_err(|e| ScenarioError::Syntax(e.to_string()))?;
-    let doc: StabilityDoc = serde_path_to_error::deserialize(value).map_err(|e| {
-        let key = e.path().to_string();
-        let key = if key == "." { String::new() } else { key };
-        schema(&key, e.into_inner().message().to_string())
-    })?;
+    let doc: StabilityDoc =
+        crate::error::deserialize_named(value).map_err(|(key, message)| schema(&key, message))?;
     let stiffness = values(&doc.grid.stiffness, "grid.stiffness", "N/m")?;
     for (i, &k) in stiffness.iter().enumerate() {
         non_negative(&format!("grid.stiffness[{i}]"), k).map_err(invalid)?;
@@ -318,6 +316,28 @@ pub fn load_stability_str_at(text: &str, base: &Path) -> Result<StabilityConfig,
                 ..e
             })
         })?;
+    }
+    // Each listed duty runs as `quantize(n, P)/P`: two that round to one duty would give two
+    // rows for one point (issue 11 item 7).
+    if let DutyGrid::List(l) = &duty {
+        for (k, &p) in periods.iter().enumerate() {
+            let samples = (p / timing.sample_period).round() as u32;
+            let q: Vec<u32> = l.iter().map(|&n| quantize(n, samples)).collect();
+            for j in 1..q.len() {
+                if let Some(i) = q[..j].iter().position(|&a| a == q[j]) {
+                    return Err(invalid(ParamError::new(
+                        format!("grid.duty[{j}]"),
+                        l[j],
+                        format!(
+                            "runs as the same duty {}/{samples} as grid.duty[{i}] = {} at \
+                             grid.periods[{k}] = {p} s ({samples} samples a period); give \
+                             duties that differ by at least 1/{samples}",
+                            q[j], l[i]
+                        ),
+                    )));
+                }
+            }
+        }
     }
     let linearisation = linearisation(doc.linearisation.as_ref(), plant)?;
     let mut config = StabilityConfig {

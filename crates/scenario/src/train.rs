@@ -303,11 +303,8 @@ pub fn load_train_str(text: &str) -> Result<TrainConfig, ScenarioError> {
         .parse::<toml::Table>()
         .map(toml::Value::Table)
         .map_err(|e| ScenarioError::Syntax(e.to_string()))?;
-    let doc: TrainDoc = serde_path_to_error::deserialize(value).map_err(|e| {
-        let key = e.path().to_string();
-        let key = if key == "." { String::new() } else { key };
-        bad(&key, e.into_inner().message().to_string())
-    })?;
+    let doc: TrainDoc =
+        crate::error::deserialize_named(value).map_err(|(key, message)| bad(&key, message))?;
     resolve(doc)
 }
 
@@ -579,6 +576,27 @@ fn optimizer_or(
             Ok(())
         }
     };
+    if let Some(l) = doc.fitness_limit
+        && !l.is_finite()
+    {
+        return Err(bad(
+            &format!("{section}.fitness_limit"),
+            format!(
+                "{}: must be a finite number (the F at which the stage stops)",
+                if l.is_nan() {
+                    "nan".into()
+                } else {
+                    l.to_string()
+                }
+            ),
+        ));
+    }
+    if doc.max_generations == Some(0) {
+        return Err(bad(
+            &format!("{section}.max_generations"),
+            "0: must be at least 1 (a stage of no generation trains nothing)",
+        ));
+    }
     let s = match doc.kind {
         OptimizerKind::Ga => {
             only("sigma0", doc.sigma0.is_some(), "cmaes")?;

@@ -235,6 +235,15 @@ pub fn parse_map_csv(text: &str) -> Result<impadm::policy::DutyMap, String> {
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
     let header = r.headers().map_err(|e| e.to_string())?.clone();
+    // A repeated column name would make which column is read a matter of position.
+    for (i, h) in header.iter().enumerate() {
+        if header.iter().take(i).any(|g| g == h) {
+            return Err(format!(
+                "the header names the column `{h}` twice (header: {}); keep one",
+                header.iter().collect::<Vec<_>>().join(",")
+            ));
+        }
+    }
     let col = |name: &str| {
         header.iter().position(|h| h == name).ok_or_else(|| {
             format!(

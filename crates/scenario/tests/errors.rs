@@ -245,5 +245,5 @@ stiffness = 3200
 inertia = 8e-8
 "#;
     let msg = load_str(arm, &[]).map(|_| ()).unwrap_err().to_string();
-    assert!(msg.contains("target.inertia = 0.00000008: "), "{msg}");
+    assert!(msg.contains("target.inertia = 8e-8: "), "{msg}");
 }

@@ -116,8 +116,10 @@ fn same_value(a: &Value, b: &Value) -> bool {
         Value::Float(f) => Some(*f),
         _ => None,
     };
-    match (num(a), num(b)) {
-        (Some(x), Some(y)) => x == y,
+    match (a, b, num(a), num(b)) {
+        // Two integers as integers: past 2^53 distinct ones share an f64.
+        (Value::Integer(i), Value::Integer(j), _, _) => i == j,
+        (_, _, Some(x), Some(y)) => x == y,
         _ => a == b,
     }
 }
@@ -194,6 +196,20 @@ fn range(spec: &str) -> Result<(Vec<Value>, Vec<String>), String> {
     let labels = values.iter().map(|v| format!("{v}")).collect();
     // Whole-number literals give TOML integers (for keys such as `seed`); floats otherwise.
     let integral = parts.iter().all(|p| p.parse::<i64>().is_ok());
+    // Past 2^53 an f64 no longer holds every integer: `START + i·STEP` would collapse
+    // neighbouring values onto one (or skip some), so such a range is refused.
+    const EXACT: f64 = 9_007_199_254_740_992.0; // 2^53
+    if integral
+        && let Some((name, p)) = names
+            .iter()
+            .zip(&parts)
+            .find(|(_, p)| p.parse::<i64>().is_ok_and(|v| v.unsigned_abs() > 1 << 53))
+    {
+        return Err(format!(
+            "{name} `{p}` is beyond 2^53 = {EXACT}, where a range's values are not exact; \
+             list the values instead (KEY=v1,v2,…)"
+        ));
+    }
     let value = |v: f64| {
         if integral {
             Value::Integer(v as i64)
@@ -303,6 +319,27 @@ mod tests {
         );
         assert_eq!(k.values[1], Value::Integer(30));
         assert_eq!(n.values[1], Value::Float(0.05));
+    }
+
+    /// Issue 11 item 7: `seed=9007199254740993:9007199254740995:1` gave 9007199254740992 and
+    /// 9007199254740994 twice each (f64 arithmetic past 2^53); such a range is refused.
+    #[test]
+    fn integer_ranges_beyond_2_pow_53_are_refused() {
+        let e = Axis::parse("seed=9007199254740993:9007199254740995:1").unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("9007199254740993") && m.contains("2^53"), "{m}");
+        assert!(Axis::parse("seed=-9007199254740999:-9007199254740997:1").is_err());
+        // Listed, they are distinct integers.
+        assert_eq!(
+            Axis::parse("seed=9007199254740993,9007199254740992")
+                .unwrap()
+                .len(),
+            2
+        );
+        // Up to 2^53 every integer is exact.
+        let a = Axis::parse("seed=9007199254740990:9007199254740992:1").unwrap();
+        assert_eq!(a.values[2], Value::Integer(9_007_199_254_740_992));
+        assert_eq!(a.values[1], Value::Integer(9_007_199_254_740_991));
     }
 
     #[test]
