@@ -29,7 +29,12 @@ pub struct Args {
     #[arg(long, value_name = "CONFIG")]
     pub config: Option<PathBuf>,
     /// Evaluate the hybrid with this fixed duty cycle n ∈ [0, 1].
-    #[arg(long, value_name = "N", conflicts_with_all = ["policy", "sweep"])]
+    #[arg(
+        long,
+        value_name = "N",
+        conflicts_with_all = ["policy", "sweep"],
+        allow_negative_numbers = true
+    )]
     pub duty: Option<f64>,
     /// Evaluate every fixed n = 0, 0.05, …, 1: the best single n, and the per-stiffness optimal
     /// n (which knows k_e). Writes the JSON report `<stem>.json` and the map
@@ -38,7 +43,12 @@ pub struct Args {
     #[arg(long, conflicts_with = "policy")]
     pub sweep: bool,
     /// Replace the set's stiffnesses (N/m), e.g. `--stiffness 700,1500,2100,5000`.
-    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        allow_negative_numbers = true
+    )]
     pub stiffness: Option<Vec<f64>>,
     /// Out-of-sample evaluation: run the policy and every fixed n = 0, 0.05, …, 1 on these noise
     /// seeds (common random numbers: every controller meets the same noise), and report per
@@ -62,6 +72,9 @@ pub struct Args {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run even past the limit of 1e10 plant steps (docs/SCENARIO.md, "Limits").
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 /// `--plant`.
@@ -153,6 +166,14 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         set.stiffness = k.clone();
     }
     set.validate().map_err(|e| anyhow!("training set: {e}"))?;
+    // The policy, or the 21 fixed n of --sweep; --seeds adds the pure controllers and every
+    // fixed n, on every seed.
+    let controllers = match (&args.seeds, args.sweep) {
+        (_, true) => 21,
+        (Some(s), false) => 24 * s.0.len(),
+        (None, false) => 1,
+    };
+    crate::budget::check_evaluate(&set, controllers, args.allow_large)?;
     // What the report evaluates, as it records it, and as the user wrote it.
     let (source, given) = match &named {
         Named::Weights(p) | Named::Map(p) => {

@@ -6,7 +6,7 @@ use crate::weights::{WeightsFile, parse_map_csv};
 use impadm::ParamError;
 use impadm::Timing;
 use impadm::arm::{ArmParams, ArmServo, ArmSetup, ArmTarget, JointFriction};
-use impadm::control::ControllerSpec;
+use impadm::control::{ControllerSpec, FullDuty};
 use impadm::error::finite;
 use impadm::mass::{MassParams, MassSetup, ServoGains};
 use impadm::policy::{FixedDuty, MapPolicy, Policy};
@@ -68,6 +68,13 @@ fn sim_config(doc: &RunDoc, default_bound: f64) -> Result<SimConfig, ParamError>
             e.within("timing")
         }
     })?;
+    let timing = Timing {
+        full_duty: match doc.controller.full_duty {
+            None | Some(FullDutyDoc::Admittance) => FullDuty::Admittance,
+            Some(FullDutyDoc::Reset) => FullDuty::Reset,
+        },
+        ..timing
+    };
     let duration = doc.duration.unwrap_or(1.0);
     let samples = timing.samples_in(duration)?;
     Ok(SimConfig {
@@ -384,6 +391,10 @@ fn resolved_common(
         servo: ServoDoc::default(),
         controller: ControllerDoc {
             period: Some(sim.timing.switching_period()),
+            full_duty: match sim.timing.full_duty {
+                FullDuty::Admittance => None,
+                FullDuty::Reset => Some(FullDutyDoc::Reset),
+            },
             ..controller
         },
         environment: doc.environment.clone(),
@@ -469,7 +480,10 @@ pub(crate) fn resolve_mass(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
 }
 
 /// Core field names of the arm in radians → the scenario's degree keys.
-fn arm_field(e: ParamError) -> ParamError {
+/// The core's field names for the arm as the scenario file spells them; `scales` are the
+/// `[model]` scales the model's masses came from (`model.point_mass_1` is
+/// `point_mass_scale × arm.point_mass_1`, so the error names the scale and its value).
+fn arm_field(e: ParamError, scales: (f64, f64, f64)) -> ParamError {
     let deg = |e: ParamError, field: &str| {
         let value = e
             .value
@@ -485,6 +499,34 @@ fn arm_field(e: ParamError) -> ParamError {
         "arm.initial_angle_1" => deg(e, "arm.initial_angle_1_deg"),
         "arm.initial_angle_2" => deg(e, "arm.initial_angle_2_deg"),
         "environment.angle" => deg(e, "environment.angle_deg"),
+        f if f.starts_with("model.") => {
+            let (key, scale) = match f {
+                "model.point_mass_1" | "model.point_mass_2" => ("point_mass_scale", scales.0),
+                "model.link_mass_1" | "model.link_mass_2" => ("link_mass_scale", scales.1),
+                "model.motor_inertia_1" | "model.motor_inertia_2" => {
+                    ("motor_inertia_scale", scales.2)
+                }
+                _ => return e,
+            };
+            let arm = f.trim_start_matches("model.");
+            ParamError {
+                field: format!("model.{key}"),
+                value: format!("{scale}"),
+                requirement: format!(
+                    "{} (it scales arm.{arm} into the model's {arm})",
+                    e.requirement
+                ),
+            }
+        }
+        // One gain for both joints in the scenario.
+        "servo.kp_1" | "servo.kp_2" => ParamError {
+            field: "servo.kp".into(),
+            ..e
+        },
+        "servo.kv_1" | "servo.kv_2" => ParamError {
+            field: "servo.kv".into(),
+            ..e
+        },
         // The scenario's [target] is isotropic: both directions come from the same fields.
         f if f.starts_with("target.normal.") || f.starts_with("target.tangential.") => {
             let name = f.rsplit('.').next().unwrap_or(f);
@@ -565,7 +607,7 @@ pub(crate) fn resolve_arm(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
         command: command(&doc.command),
         sim,
     };
-    setup.validate().map_err(arm_field)?;
+    setup.validate().map_err(|e| arm_field(e, scales))?;
     let resolved = RunDoc {
         arm: Some(ArmDoc {
             point_mass_1: Some(arm.point_mass_1),

@@ -3,8 +3,10 @@
 
 mod experiments;
 mod fresh_seeds;
+mod full_duty;
 mod heldout;
 mod profiles;
+mod reference;
 mod report;
 mod robustness;
 mod specialised;
@@ -39,7 +41,7 @@ pub struct Args {
     /// of the scenarios that use them are kept in `DIR/retrained/`.
     #[arg(long)]
     pub retrain: bool,
-    /// Run only these sections (comma-separated ids: fixed, optimal, trained, heldout, varying,
+    /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, trained, heldout, varying,
     /// robustness, specialised, profiles, stability).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,
@@ -199,6 +201,7 @@ fn retrain(data: &Path, root: &Path, quick: bool, quiet: bool) -> Result<(PathBu
             resume: None,
             threads: None,
             quiet,
+            allow_large: false,
             stop_after: None,
         })
         .with_context(|| format!("retraining {name}"))?;

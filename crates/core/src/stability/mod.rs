@@ -24,17 +24,20 @@
 //! * the sensor's delay line, `⌊T_d/h⌋ + 2` force samples, oldest first. Its newest sample
 //!   always equals `−k_e x` and, for a delay that is a whole number of plant steps, its oldest
 //!   is never read: each of these adds one zero eigenvalue;
-//! * only for `n = 1`: the admittance model's state `(x_d, ẋ_d)`, which carries
-//!   over (pure admittance, MODEL §9 — the thesis's per-period reset at `n = 1` is not modelled,
-//!   MODEL §16). For `n < 1` each period starts in impedance, which drops it (eq 2.16), and a
-//!   fresh transfer (eq 2.12–2.14) rebuilds it within the period: it is not a state of `Φ`.
+//! * only for `n = 1` without the reset: the admittance model's state `(x_d, ẋ_d)`, which
+//!   carries over (pure admittance, MODEL §9). For `n < 1` each period starts in impedance,
+//!   which drops it (eq 2.16), and a fresh transfer (eq 2.12–2.14) rebuilds it within the
+//!   period: it is not a state of `Φ`. With the thesis's reset (`FullDuty::Reset`) an `n = 1`
+//!   period rebuilds it too, from the transfer at its boundary, whose backward difference reads
+//!   the previous sample's impedance command: that command is then a state of `Φ` instead.
 //!
-//! The last impedance command (the hybrid's memory for the transfer's backward difference `Ḟ_i`)
-//! is left out too: a switch reads it only right after an impedance sample of the same period,
-//! which has overwritten it; for `n = 1` it is never written, and keeping it would only add a
-//! spurious eigenvalue 1. The accessors can still read and write it ([`read_state`] with a
-//! layout that includes it), which the tests use to show it is dead. The dimension is therefore
-//! `⌊T_d/h⌋ + 4` (plus 2 for `n = 1`): 24 or 26 at `T_d = 2 ms`, `h = 0.1 ms`.
+//! Otherwise the last impedance command (the hybrid's memory for the transfer's backward
+//! difference `Ḟ_i`) is left out: a switch reads it only right after an impedance sample of the
+//! same period, which has overwritten it; for `n = 1` without the reset it is never written, and
+//! keeping it would only add a spurious eigenvalue 1. The accessors can still read and write it
+//! ([`read_state`] with a layout that includes it), which the tests use to show it is dead. The
+//! dimension is therefore `⌊T_d/h⌋ + 4` (plus 2 for `n = 1`, plus 1 for `n = 1` with the reset):
+//! 24, 26 or 25 at `T_d = 2 ms`, `h = 0.1 ms`.
 //!
 //! **Decision** ([`linear_setup`]): the analysis takes the setup's plant, model, gains, clocks
 //! and delay as they are and removes only what is not linear and time-invariant: Coulomb friction
