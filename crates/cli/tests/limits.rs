@@ -198,11 +198,11 @@ fn thread_counts_are_bounded() {
             DEADLINE,
         );
         let needle = if n == "0" {
-            "--threads must be at least 1".to_string()
+            "must be at least 1".to_string()
         } else {
             format!("--threads {n}: at most")
         };
-        assert_refused(ok, &err, &[&needle]);
+        assert_refused(ok, &err, &[&needle, "--threads"]);
         let (ok, _, err) = impadm(
             &[
                 os("train"),
@@ -216,11 +216,11 @@ fn thread_counts_are_bounded() {
             DEADLINE,
         );
         let needle = if n == "0" {
-            "--threads must be at least 1".to_string()
+            "must be at least 1".to_string()
         } else {
             format!("--threads {n}: at most")
         };
-        assert_refused(ok, &err, &[&needle]);
+        assert_refused(ok, &err, &[&needle, "--threads"]);
     }
     let (ok, _, err) = impadm(
         &[
