@@ -261,7 +261,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
         let majority = seeds.len() * 4 / 5;
         s.claims.push(claim(
             &format!("{label}: at 10 N/m the reset makes n = 1 better than pure admittance (§4.3, fig 4.8): lower median J and lower J on at least 80 % of the seeds."),
-            "The resetting action of the states every 20 ms given by switching from Admittance to Impedance improves the performances of the pure Admittance Control (k_e = 10 N/m).",
+            "At 10 N/m (fig 4.8) the state reset every 20 ms, from the switch to impedance, makes the hybrid better than pure admittance (paraphrased).",
             format!(
                 "median J {:.3e} with the reset vs {:.3e} without ({}); lower on {}/{} seeds",
                 soft.1, soft.0, change(soft.0, soft.1), soft.2, seeds.len()
@@ -272,7 +272,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
         let (r0, r1) = (rho3200(0)?, rho3200(1)?);
         s.claims.push(claim(
             &format!("{label}: the reset makes n = 1 better behaved than pure admittance in stiff contact (3200 N/m, figs 2.9–2.10): lower median J, lower J on at least 80 % of the seeds, and faster decay (lower ρ)."),
-            "Figures 2.9 and 2.10 confirm the enhancement of the stability of the admittance controller in the hybrid framework thanks to the resetting action.",
+            "Figs 2.9 and 2.10 show admittance control made more stable inside the hybrid by the reset (paraphrased).",
             format!(
                 "median J {:.3e} with the reset vs {:.3e} without ({}), lower on {}/{} seeds; ρ {r1:.4} vs {r0:.4}",
                 stiff.1, stiff.0, change(stiff.0, stiff.1), stiff.2, seeds.len()
@@ -281,7 +281,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
         ));
         s.claims.push(claim(
             &format!("{label}: the reset enlarges the stable range of n = 1 (§2.6.2): the first unstable stiffness is higher with the reset."),
-            "With n = 1 the hybrid system behaves like an Admittance Control with a resetting action that improves the stability with respect to the pure one.",
+            "At n = 1 the hybrid is admittance control with a reset, and the reset makes it more stable than pure admittance (paraphrased).",
             format!(
                 "first k_e with ρ ≥ 1 at n = 1: {} with the reset, {} without; ρ lower with the reset at {lower} of {} grid stiffnesses",
                 k_text(first[1]), k_text(first[0]), ks.len()

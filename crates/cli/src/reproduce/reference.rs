@@ -184,7 +184,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
     });
     s.claims.push(claim(
         "Without uncertainty, delay and uncompensated friction, impedance control reproduces the reference in any environment (fig 4.6): on the ideal plant J is at least 100× below the thesis plant's at 10, 1300 and 3200 N/m, and what is left is the sample-and-hold error (J falls 4× when T halves: ratio within 0.2–0.3).",
-        "Impedance Control can guarantee exactly the behaviour described by eq 2.19 in absence of uncertainties, delay and uncompensated friction, in any environment.",
+        "Without uncertainty, delay and uncompensated friction, impedance control gives exactly the eq 2.19 response whatever the environment (paraphrased).",
         format!(
             "J(thesis plant) / J(ideal) ≥ {ratio_nominal:.0}; J(T/2)/J(T) = {}; largest |x − x_r| at 10 N/m: {:.2} mm ideal, {:.1} mm thesis plant",
             halves.iter().map(|r| format!("{r:.3}")).collect::<Vec<_>>().join(", "),
