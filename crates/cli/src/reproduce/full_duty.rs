@@ -9,6 +9,7 @@ use impadm::arm::ArmSetup;
 use impadm::control::{ControllerKind, FullDuty};
 use impadm::mass::MassSetup;
 use impadm::stability::{arm_period_map, period_map};
+use impadm::train::Spread;
 use impadm_plot::{Figure, Panel, Series, save_figure};
 use rayon::prelude::*;
 
@@ -85,12 +86,6 @@ impl Plant {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    0.5 * (v[(n - 1) / 2] + v[n / 2])
-}
-
 /// Per-seed costs at `ke`: `[admittance, reset]`, each over `seeds`.
 fn costs(plant: Plant, ke: f64, seeds: &[u64]) -> Result<[Vec<f64>; 2]> {
     let run = |fd: FullDuty| -> Result<Vec<f64>> {
@@ -105,7 +100,7 @@ fn costs(plant: Plant, ke: f64, seeds: &[u64]) -> Result<[Vec<f64>; 2]> {
 /// Paired comparison on the same noise: (median adm, median reset, seeds where reset is lower).
 fn compare(c: &[Vec<f64>; 2]) -> (f64, f64, usize) {
     let wins = c[0].iter().zip(&c[1]).filter(|(a, r)| r < a).count();
-    (median(c[0].clone()), median(c[1].clone()), wins)
+    (Spread::of(&c[0]).median, Spread::of(&c[1]).median, wins)
 }
 
 /// `±x.x %` of `reset` against `adm`.

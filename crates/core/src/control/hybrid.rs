@@ -148,11 +148,11 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
         self.slot
     }
 
-    /// The admittance state continuing this sample's impedance command and its backward
-    /// difference from the remembered one.
+    /// The admittance state continuing this sample's impedance command (`effort`, or computed
+    /// here if not given) and its backward difference from the remembered one.
     #[inline]
-    fn transfer(&self, input: &IoInput<I>) -> L::Admittance {
-        let f = self.laws.impedance(input);
+    fn transfer(&self, input: &IoInput<I>, effort: Option<I::Effort>) -> L::Admittance {
+        let f = effort.unwrap_or_else(|| self.laws.impedance(input));
         let rate = (f - self.last_effort) * (1.0 / self.laws.sample_period());
         self.laws.transfer(input, f, rate)
     }
@@ -183,15 +183,17 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L
         }
         let reset = self.full_duty == FullDuty::Reset;
         let restart = reset && boundary && self.adm_samples == self.period;
+        // With the reset the impedance command is needed at every sample: the next reset's
+        // backward difference reads it. Computed once, for that and for this sample's transfer.
+        let effort = reset.then(|| self.laws.impedance(input));
         let mut s = match (self.last, self.adm) {
             (Some(Phase::Admittance), Some(s)) if !restart => s,
-            (Some(Phase::Impedance), _) => self.transfer(input),
-            _ if restart && self.effort_valid => self.transfer(input),
+            (Some(Phase::Impedance), _) => self.transfer(input, effort),
+            _ if restart && self.effort_valid => self.transfer(input, effort),
             _ => self.laws.admittance_from_plant(input),
         };
-        if reset {
-            // The next reset's backward difference reads this sample's impedance command.
-            self.last_effort = self.laws.impedance(input);
+        if let Some(f) = effort {
+            self.last_effort = f;
             self.effort_valid = true;
         }
         let sp = self.laws.setpoint(&s, input)?;
