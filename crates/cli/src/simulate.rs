@@ -312,6 +312,11 @@ pub fn spec_names(spec: &ControllerSpec) -> (&'static str, Option<&'static str>,
         ControllerSpec::Hybrid(Policy::Fixed(d)) => ("hybrid", Some("fixed"), Some(d.0)),
         ControllerSpec::Hybrid(Policy::Map(_)) => ("hybrid", Some("map"), None),
         ControllerSpec::Hybrid(Policy::Neural(_)) => ("hybrid", Some("neural"), None),
+        ControllerSpec::Hybrid(Policy::Estimated(_)) => ("hybrid", Some("estimated"), None),
+        ControllerSpec::Hybrid(Policy::Supervised(_)) => {
+            // The cap moves the duty: no fixed duty to report, whatever the inner policy.
+            ("hybrid", Some("supervised"), None)
+        }
     }
 }
 

@@ -17,6 +17,7 @@ fn quick_report_is_complete_and_self_contained() {
         "reference",
         "full_duty",
         "trained",
+        "estimation",
         "varying",
         "robustness",
         "specialised",

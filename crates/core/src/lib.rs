@@ -10,7 +10,8 @@
 //! * [`control`] — clocked controllers (`update(&mut self, input) -> command`) at period `T`: pure
 //!   impedance, pure admittance and the [`Hybrid`](control::Hybrid) switch with its state
 //!   transfer. The same objects run in a 1 kHz deployment loop.
-//! * [`policy`] — the duty-cycle policies and the quantiser.
+//! * [`policy`] — the duty-cycle policies and the quantiser; [`estimate`] — the online stiffness
+//!   estimator the estimated-map policy reads.
 //! * [`sensor`], [`profile`], [`reference`], [`cost`], [`integrate`] — the parts the simulator uses.
 //! * [`sim`] — the one loop that owns time: the two-rate digital loop of MODEL §2.
 //! * [`label`] — a finished run's label (converged, oscillating, diverging) from its error
@@ -34,6 +35,7 @@ pub mod arm;
 pub mod control;
 pub mod cost;
 pub mod error;
+pub mod estimate;
 pub mod integrate;
 pub mod label;
 pub mod lin;

@@ -50,6 +50,35 @@ fn controller_updates_do_not_allocate() {
 }
 
 #[test]
+fn the_estimated_map_and_the_supervisor_do_not_allocate() {
+    use impadm::estimate::{Axis, EstimatorParams, StiffnessEstimator};
+    use impadm::policy::{
+        DutyMap, EstimatedMapParams, EstimatedMapPolicy, Policy, Supervised, Supervisor,
+        SupervisorParams,
+    };
+    let laws = MassSetup::nominal(1300.0).laws();
+    let map = DutyMap::new(vec![10.0, 1000.0, 5000.0], vec![0.95, 0.7, 0.2]).unwrap();
+    let est = StiffnessEstimator::new(EstimatorParams::NOMINAL).unwrap();
+    let policy = Policy::Estimated(
+        EstimatedMapPolicy::new(map, est, Axis::MASS, EstimatedMapParams::DEFAULT).unwrap(),
+    );
+    let supervised = Policy::Supervised(Box::new(Supervised {
+        inner: policy.clone(),
+        supervisor: Supervisor::new(SupervisorParams::DEFAULT, Axis::MASS).unwrap(),
+    }));
+    // Built (and boxed) before the measurement; updates, switches and period decisions inside.
+    let mut a = Hybrid::new(laws, policy, 20);
+    let mut b = Hybrid::new(laws, supervised, 20);
+    let info = allocation_counter::measure(|| {
+        std::hint::black_box(drive(&mut a) + drive(&mut b));
+    });
+    assert_eq!(info.count_total, 0, "{info:?}");
+    // The drive's force is −1300 N/m × x: the estimate found it.
+    let k = a.policy().estimate().unwrap().stiffness;
+    assert!((k - 1300.0).abs() < 130.0, "{k}");
+}
+
+#[test]
 fn a_run_allocates_only_the_delay_line() {
     let s = MassSetup::nominal(1300.0);
     let mut c = Hybrid::new(s.laws(), FixedDuty(0.6), 20);

@@ -215,6 +215,21 @@ pub enum PolicyDoc {
     Map,
     /// The neural network of a weights file (`weights`).
     Neural,
+    /// `n(k̂_e)` looked up in a map file (`map`) at an online stiffness estimate
+    /// (`[controller.estimator]`).
+    Estimated,
+}
+
+impl PolicyDoc {
+    /// As a scenario writes it, quoted.
+    pub fn quoted(self) -> &'static str {
+        match self {
+            PolicyDoc::Fixed => "\"fixed\"",
+            PolicyDoc::Map => "\"map\"",
+            PolicyDoc::Neural => "\"neural\"",
+            PolicyDoc::Estimated => "\"estimated\"",
+        }
+    }
 }
 
 /// `[controller]`.
@@ -244,6 +259,71 @@ pub struct ControllerDoc {
     /// transfer at every period boundary).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub full_duty: Option<FullDutyDoc>,
+    /// The stiffness estimator and how the estimated-map policy uses it
+    /// (`policy = "estimated"`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<EstimatorDoc>,
+    /// The oscillation supervisor over the hybrid's policy (given: on).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub supervisor: Option<SupervisorDoc>,
+}
+
+/// `[controller.estimator]`: every key optional (MODEL §12a gives the defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorDoc {
+    /// Forgetting factor per sample, in (0, 1]. Default 0.99.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forgetting: Option<f64>,
+    /// The stiffness assumed before any data (N/m). Default 1000.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prior_stiffness: Option<f64>,
+    /// Its standard deviation (N/m), the bound of the covariance. Default 1e4.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prior_stiffness_std: Option<f64>,
+    /// The standard deviation of `k_e x_e` before any data (N). Default 5.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prior_offset_std: Option<f64>,
+    /// `n` until the estimate is confident. Default 0.95.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub default_duty: Option<f64>,
+    /// Confident once the map's answer over `k̂ ± 2σ` moves by at most this. Default 0.1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub confidence: Option<f64>,
+    /// Dead band of `n` around the map's answer. Default 0.075.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hysteresis: Option<f64>,
+    /// Largest change of `n` per period. Default 0.25.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_change: Option<f64>,
+}
+
+/// `[controller.supervisor]`: every key optional (MODEL §12a gives the defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisorDoc {
+    /// A period rings when its force-difference energy exceeds this many times the noise's.
+    /// Default 4.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f64>,
+    /// An absolute allowance on the energy (N²). Default 2.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub floor: Option<f64>,
+    /// Ringing periods in a row before the cap on `n` drops. Default 2.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trip_periods: Option<u32>,
+    /// An energy this many times the ringing threshold drops the cap to 0 at once. Default 8.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub severe: Option<f64>,
+    /// How far the cap drops. Default 0.25.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_down: Option<f64>,
+    /// Quiet periods in a row before the cap rises. Default 5.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub release_periods: Option<u32>,
+    /// How far the cap rises. Default 0.1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_up: Option<f64>,
 }
 
 /// `controller.full_duty`.

@@ -19,6 +19,7 @@
 //!
 //! The keys are documented in `docs/SCENARIO.md`.
 
+mod adaptive;
 mod doc;
 mod error;
 mod load;
@@ -29,9 +30,9 @@ pub mod train;
 pub mod weights;
 
 pub use doc::{
-    ArmDoc, ArmModelDoc, CommandDoc, ControllerDoc, ControllerKindDoc, EnvironmentDoc, MassDoc,
-    PlantKind, PolicyDoc, RunDoc, SensorDoc, ServoDoc, StiffnessDoc, StiffnessProfileDoc,
-    TargetDoc, TimingDoc,
+    ArmDoc, ArmModelDoc, CommandDoc, ControllerDoc, ControllerKindDoc, EnvironmentDoc,
+    EstimatorDoc, MassDoc, PlantKind, PolicyDoc, RunDoc, SensorDoc, ServoDoc, StiffnessDoc,
+    StiffnessProfileDoc, SupervisorDoc, TargetDoc, TimingDoc,
 };
 pub use error::ScenarioError;
 pub use load::{Run, Scenario, Setup, load_file, load_str, load_str_at};

@@ -176,7 +176,7 @@ fn deep_merge(base: &mut Table, over: &Table) {
     }
 }
 
-/// `duty`, `map`, `weights` and `policy` choose a hybrid controller's duty: with
+/// `duty`, `map`, `weights`, `policy`, `estimator` and `supervisor` choose a hybrid controller's duty: with
 /// `kind = "impedance"` or `"admittance"` they do nothing, which the user should hear.
 fn pure_controller_warnings(c: &ControllerDoc, label: &str, out: &mut Vec<String>) {
     let kind = match c.kind {
@@ -188,17 +188,9 @@ fn pure_controller_warnings(c: &ControllerDoc, label: &str, out: &mut Vec<String
         ("duty", c.duty.map(|d| d.to_string())),
         ("map", c.map.as_ref().map(|m| format!("{m:?}"))),
         ("weights", c.weights.as_ref().map(|w| format!("{w:?}"))),
-        (
-            "policy",
-            c.policy.map(|p| {
-                match p {
-                    PolicyDoc::Fixed => "\"fixed\"",
-                    PolicyDoc::Map => "\"map\"",
-                    PolicyDoc::Neural => "\"neural\"",
-                }
-                .to_string()
-            }),
-        ),
+        ("policy", c.policy.map(|p| p.quoted().to_string())),
+        ("estimator", c.estimator.map(|_| "(a table)".to_string())),
+        ("supervisor", c.supervisor.map(|_| "(a table)".to_string())),
     ];
     for (key, value) in given {
         if let Some(v) = value {

@@ -1,6 +1,7 @@
 //! From a run's document to the core's setups: defaults per plant, checks, and the resolved
 //! document that names every value used.
 
+use crate::adaptive;
 use crate::doc::*;
 use crate::weights::{WeightsFile, parse_map_csv};
 use impadm::ParamError;
@@ -8,6 +9,7 @@ use impadm::Timing;
 use impadm::arm::{ArmParams, ArmServo, ArmSetup, ArmTarget, JointFriction};
 use impadm::control::{ControllerSpec, FullDuty};
 use impadm::error::finite;
+use impadm::estimate::Axis;
 use impadm::mass::{MassParams, MassSetup, ServoGains};
 use impadm::policy::{FixedDuty, MapPolicy, Policy};
 use impadm::profile::{CommandProfile, Stiffness};
@@ -273,6 +275,7 @@ fn controller(
     plant: PlantKind,
     base: &Path,
     known: &Stiffness,
+    ctx: &adaptive::Context,
 ) -> Result<(ControllerSpec, ControllerDoc), Failure> {
     let mut out = ControllerDoc {
         kind: c.kind,
@@ -287,6 +290,7 @@ fn controller(
                 Some(p) => p,
                 None => match (c.duty.is_some(), c.map.is_some(), c.weights.is_some()) {
                     (_, false, true) if c.duty.is_none() => PolicyDoc::Neural,
+                    (false, true, false) if c.estimator.is_some() => PolicyDoc::Estimated,
                     (false, true, false) => PolicyDoc::Map,
                     (true, false, false) => PolicyDoc::Fixed,
                     (false, false, false) => {
@@ -308,7 +312,18 @@ fn controller(
                 },
             };
             out.policy = Some(policy);
-            match policy {
+            if c.estimator.is_some() && policy != PolicyDoc::Estimated {
+                return Err(ParamError {
+                    field: "controller.estimator".into(),
+                    value: "(given)".into(),
+                    requirement: format!(
+                        "applies only to controller.policy = \"estimated\" (the policy here is {})",
+                        policy.quoted()
+                    ),
+                }
+                .into());
+            }
+            let spec = match policy {
                 PolicyDoc::Fixed => {
                     let duty = c.duty.ok_or_else(|| {
                         missing(
@@ -359,9 +374,43 @@ fn controller(
                     out.weights = Some(abs);
                     ControllerSpec::Hybrid(Policy::Neural(net))
                 }
+                PolicyDoc::Estimated => {
+                    let name = c.map.as_deref().ok_or_else(|| {
+                        missing(
+                            "controller.map",
+                            "is required when controller.policy = \"estimated\" (the map the estimate is read in)",
+                        )
+                    })?;
+                    let (text, abs) = read_file("controller.map", name, base)?;
+                    let map = parse_map_csv(&text).map_err(|m| Failure::File {
+                        key: "controller.map".into(),
+                        path: abs.clone(),
+                        message: m,
+                    })?;
+                    out.map = Some(abs);
+                    let (p, doc) = adaptive::estimated(&c.estimator.unwrap_or_default(), map, ctx)?;
+                    out.estimator = Some(doc);
+                    ControllerSpec::Hybrid(p)
+                }
+            };
+            match (&c.supervisor, spec) {
+                (Some(sd), ControllerSpec::Hybrid(p)) => {
+                    let (p, doc) = adaptive::supervised(sd, p, ctx)?;
+                    out.supervisor = Some(doc);
+                    ControllerSpec::Hybrid(p)
+                }
+                (_, spec) => spec,
             }
         }
     };
+    if c.supervisor.is_some() && c.kind != ControllerKindDoc::Hybrid {
+        return Err(ParamError {
+            field: "controller.supervisor".into(),
+            value: "(given)".into(),
+            requirement: "applies only to controller.kind = \"hybrid\" (for admittance that backs off, use kind = \"hybrid\" with duty = 1)".into(),
+        }
+        .into());
+    }
     Ok((spec, out))
 }
 
@@ -451,7 +500,13 @@ pub(crate) fn resolve_mass(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
             .unwrap_or_else(|| ServoGains::with_damping_ratio(kp, plant.mass, 0.7).kv),
     };
     let stiffness = stiffness(&doc.environment)?;
-    let (spec, controller_doc) = controller(&doc.controller, PlantKind::Mass, base, &stiffness)?;
+    let ctx = adaptive::Context {
+        axis: Axis::MASS,
+        sensor: sim.sensor,
+        sample_period: sim.timing.sample_period,
+    };
+    let (spec, controller_doc) =
+        controller(&doc.controller, PlantKind::Mass, base, &stiffness, &ctx)?;
     let setup = MassSetup {
         plant,
         model_mass: m.model_mass.unwrap_or(0.8),
@@ -591,7 +646,14 @@ pub(crate) fn resolve_arm(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
     let kp = doc.servo.kp.unwrap_or(1e6);
     let kv = doc.servo.kv.unwrap_or(500.0);
     let stiffness = stiffness(&doc.environment)?;
-    let (spec, controller_doc) = controller(&doc.controller, PlantKind::Arm, base, &stiffness)?;
+    let ctx = adaptive::Context {
+        // The wall's normal n̂ = (cos α, −sin α) (MODEL §5).
+        axis: Axis::arm([angle.to_radians().cos(), -angle.to_radians().sin()]),
+        sensor: sim.sensor,
+        sample_period: sim.timing.sample_period,
+    };
+    let (spec, controller_doc) =
+        controller(&doc.controller, PlantKind::Arm, base, &stiffness, &ctx)?;
     let setup = ArmSetup {
         arm,
         friction,

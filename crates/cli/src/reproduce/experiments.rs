@@ -29,6 +29,11 @@ pub fn all() -> Vec<Experiment> {
         ("trained", "trained policy", super::trained::section),
         ("heldout", "out of sample", super::heldout::section),
         (
+            "estimation",
+            "online stiffness estimation",
+            super::estimation::section,
+        ),
+        (
             "varying",
             "time-varying stiffness",
             super::varying::time_varying,

@@ -1,6 +1,7 @@
 //! `impadm reproduce`: every experiment of the thesis in one command, into an HTML
 //! report with the thesis's stated outcome next to what we measure.
 
+mod estimation;
 mod experiments;
 mod fresh_seeds;
 mod full_duty;
@@ -41,7 +42,7 @@ pub struct Args {
     /// of the scenarios that use them are kept in `DIR/retrained/`.
     #[arg(long)]
     pub retrain: bool,
-    /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, trained, heldout, varying,
+    /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, trained, heldout, estimation, varying,
     /// robustness, specialised, profiles, stability).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,

@@ -162,7 +162,14 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L
     #[inline]
     fn update(&mut self, input: &IoInput<I>) -> Result<IoCommand<I>, ControlError> {
         let boundary = self.slot == 0;
-        if boundary {
+        if self.policy.observes() {
+            let features = self.laws.features(input);
+            self.policy.observe(input.t, features.as_ref());
+            if boundary {
+                let n = self.policy.duty(input.t, features.as_ref());
+                self.adm_samples = quantize(n, self.period);
+            }
+        } else if boundary {
             let n = self
                 .policy
                 .duty(input.t, self.laws.features(input).as_ref());

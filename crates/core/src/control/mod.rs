@@ -193,7 +193,8 @@ impl From<ControllerKind> for ControllerSpec {
 }
 
 impl ControllerSpec {
-    /// A short label: `impedance`, `admittance`, `hybrid n=0.60`, `hybrid (map)`, `hybrid (neural)`.
+    /// A short label: `impedance`, `admittance`, `hybrid n=0.60`, `hybrid (map)`, `hybrid (neural)`,
+    /// `hybrid (estimated map)`, each with ` + supervisor` when supervised.
     pub fn label(&self) -> String {
         use crate::policy::Policy;
         match self {
@@ -204,6 +205,11 @@ impl ControllerSpec {
             }
             ControllerSpec::Hybrid(Policy::Map(_)) => "hybrid (map)".into(),
             ControllerSpec::Hybrid(Policy::Neural(_)) => "hybrid (neural)".into(),
+            ControllerSpec::Hybrid(Policy::Estimated(_)) => "hybrid (estimated map)".into(),
+            ControllerSpec::Hybrid(Policy::Supervised(s)) => {
+                let inner = ControllerSpec::Hybrid(s.inner.clone()).label();
+                format!("{inner} + supervisor")
+            }
         }
     }
 }
