@@ -252,6 +252,102 @@ fn check_breakpoints(times: &[f64], n_values: usize) -> Result<(), ParamError> {
     Ok(())
 }
 
+/// The profile of [`Stiffness::Exponentials`]: `initial` before `times[0]`; from `times[i]` on,
+/// `k_e` relaxes exponentially with time constant `tau` towards `values[i]`, continuously.
+///
+/// The stiffness reached at every breakpoint is computed once, when the profile is made, with
+/// the same arithmetic a relaxation through every earlier segment does; a lookup is then a
+/// binary search for the segment and one exponential (O(log n) per lookup, read in every RK4
+/// stage), and gives the same bits as that relaxation.
+#[derive(Debug, Clone)]
+pub struct Exponentials {
+    initial: f64,
+    times: Vec<f64>,
+    values: Vec<f64>,
+    tau: f64,
+    /// `levels[i]`: `k_e` at `times[i]`, for the `min(times.len(), values.len())` segments.
+    levels: Vec<f64>,
+}
+
+impl PartialEq for Exponentials {
+    /// Equal parameters (the levels follow from them).
+    fn eq(&self, other: &Self) -> bool {
+        self.initial == other.initial
+            && self.times == other.times
+            && self.values == other.values
+            && self.tau == other.tau
+    }
+}
+
+impl Exponentials {
+    /// The profile from `initial` (N/m, before `times[0]`), the times the target changes (s,
+    /// strictly increasing), the targets (N/m) and the time constant (s). Checked by
+    /// [`Stiffness::validate`].
+    pub fn new(initial: f64, times: Vec<f64>, values: Vec<f64>, tau: f64) -> Self {
+        let n = times.len().min(values.len());
+        let mut levels = Vec::with_capacity(n);
+        let mut k = initial;
+        for i in 0..n {
+            levels.push(k);
+            if i + 1 < n {
+                k = values[i] + (k - values[i]) * (-(times[i + 1] - times[i]) / tau).exp();
+            }
+        }
+        Self {
+            initial,
+            times,
+            values,
+            tau,
+            levels,
+        }
+    }
+
+    /// Stiffness before `times[0]` (N/m).
+    pub fn initial(&self) -> f64 {
+        self.initial
+    }
+
+    /// Times the target changes (s).
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Targets (N/m).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Time constant (s).
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
+
+    /// `k_e(t)` (N/m). A NaN `t` reads as past the last change (as the relaxation through
+    /// every segment did).
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        let n = self.levels.len();
+        let segment = if t.is_nan() {
+            n.checked_sub(1)
+        } else {
+            last_at_or_before(&self.times[..n], t)
+        };
+        match segment {
+            None => self.initial,
+            Some(i) => {
+                let (ti, vi) = (self.times[i], self.values[i]);
+                let end = self
+                    .times
+                    .get(i + 1)
+                    .copied()
+                    .unwrap_or(f64::INFINITY)
+                    .min(t);
+                vi + (self.levels[i] - vi) * (-(end - ti) / self.tau).exp()
+            }
+        }
+    }
+}
+
 /// The environment stiffness `k_e(t)` (N/m), bilateral spring at rest at the contact point.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Stiffness {
@@ -277,16 +373,7 @@ pub enum Stiffness {
     },
     /// `initial` before `times[0]`; from `times[i]` on, `k_e` relaxes exponentially with time
     /// constant `tau` towards `values[i]`, continuously (a first-order lag of a piecewise target).
-    Exponentials {
-        /// Stiffness before `times[0]` (N/m).
-        initial: f64,
-        /// Times the target changes (s), strictly increasing.
-        times: Vec<f64>,
-        /// Targets (N/m).
-        values: Vec<f64>,
-        /// Time constant (s).
-        tau: f64,
-    },
+    Exponentials(Exponentials),
     /// Linear change from `from` at `start` to `to` at `end`, constant outside.
     Ramp {
         /// Stiffness before `start` (N/m).
@@ -324,18 +411,13 @@ impl Stiffness {
                 non_negative("start", *start)?;
                 positive("tau", *tau)?;
             }
-            Stiffness::Exponentials {
-                initial,
-                times,
-                values,
-                tau,
-            } => {
-                non_negative("initial", *initial)?;
-                check_breakpoints(times, values.len())?;
-                for (i, v) in values.iter().enumerate() {
+            Stiffness::Exponentials(e) => {
+                non_negative("initial", e.initial)?;
+                check_breakpoints(&e.times, e.values.len())?;
+                for (i, v) in e.values.iter().enumerate() {
                     non_negative(&format!("values[{i}]"), *v)?;
                 }
-                positive("tau", *tau)?;
+                positive("tau", e.tau)?;
             }
             Stiffness::Ramp {
                 from,
@@ -383,22 +465,7 @@ impl Stiffness {
                     to + (from - to) * (-(t - start) / tau).exp()
                 }
             }
-            Stiffness::Exponentials {
-                initial,
-                ref times,
-                ref values,
-                tau,
-            } => {
-                let mut k = initial;
-                for (i, (&ti, &vi)) in times.iter().zip(values).enumerate() {
-                    if t < ti {
-                        break;
-                    }
-                    let end = times.get(i + 1).copied().unwrap_or(f64::INFINITY).min(t);
-                    k = vi + (k - vi) * (-(end - ti) / tau).exp();
-                }
-                k
-            }
+            Stiffness::Exponentials(ref e) => e.at(t),
             Stiffness::Ramp {
                 from,
                 to,
@@ -432,9 +499,7 @@ impl Stiffness {
             Stiffness::Exponential { from, to, .. } | Stiffness::Ramp { from, to, .. } => {
                 from.max(*to)
             }
-            Stiffness::Exponentials {
-                initial, values, ..
-            } => values.iter().fold(*initial, |m, v| m.max(*v)),
+            Stiffness::Exponentials(e) => e.values.iter().fold(e.initial, |m, v| m.max(*v)),
         }
     }
 }
@@ -571,14 +636,94 @@ mod tests {
         assert!((r.at(1.5) - 50.0).abs() < 1e-12);
     }
 
+    /// The exponentials' lookup before the levels were stored: a relaxation through every
+    /// segment up to `t` (linear in the number of breakpoints).
+    fn relax_through_every_segment(
+        initial: f64,
+        times: &[f64],
+        values: &[f64],
+        tau: f64,
+        t: f64,
+    ) -> f64 {
+        let mut k = initial;
+        for (i, (&ti, &vi)) in times.iter().zip(values).enumerate() {
+            if t < ti {
+                break;
+            }
+            let end = times.get(i + 1).copied().unwrap_or(f64::INFINITY).min(t);
+            k = vi + (k - vi) * (-(end - ti) / tau).exp();
+        }
+        k
+    }
+
+    #[test]
+    fn exponentials_lookup_gives_the_bits_of_the_relaxation_through_every_segment() {
+        // Uneven gaps (some far shorter than tau, some far longer) and targets up and down.
+        let times: Vec<f64> = (0..300)
+            .map(|i| 0.013 * f64::from(i) + 1e-3 * f64::from(i * i % 7) + 0.002)
+            .collect();
+        let values: Vec<f64> = (0..300)
+            .map(|i| 10.0 + f64::from(i * 37 % 41) * 97.0)
+            .collect();
+        for tau in [1e-4, 0.03, 0.3, 10.0] {
+            let k = Stiffness::Exponentials(Exponentials::new(
+                2500.0,
+                times.clone(),
+                values.clone(),
+                tau,
+            ));
+            let mut probes: Vec<f64> = (0..40_000).map(|j| 1e-4 * f64::from(j) - 0.01).collect();
+            probes.extend(times.iter().copied()); // exactly at every breakpoint
+            probes.extend(times.iter().map(|t| t - 1e-15));
+            probes.extend(times.iter().map(|t| t + 1e-15));
+            probes.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, 1e9]);
+            for &t in &probes {
+                let old = relax_through_every_segment(2500.0, &times, &values, tau, t);
+                let new = k.at(t);
+                assert!(
+                    new.to_bits() == old.to_bits(),
+                    "tau = {tau}, t = {t}: {new} != {old}"
+                );
+            }
+        }
+        // One breakpoint, and a table with fewer values than times (refused by validate, but
+        // read as the relaxation did: over the shorter of the two).
+        for (times, values) in [(vec![0.5], vec![300.0]), (vec![0.5, 1.0, 2.0], vec![300.0])] {
+            let k = Exponentials::new(4500.0, times.clone(), values.clone(), 0.3);
+            for j in 0..3000 {
+                let t = 1e-3 * f64::from(j);
+                let old = relax_through_every_segment(4500.0, &times, &values, 0.3, t);
+                assert_eq!(k.at(t).to_bits(), old.to_bits(), "t = {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_long_exponentials_table_is_read_in_logarithmic_time() {
+        // 200 000 breakpoints read 200 000 times: the relaxation through every earlier segment
+        // does ~2e10 exponentials (hours in debug), the binary search ~4e6 comparisons.
+        let n = 200_000;
+        let times: Vec<f64> = (0..n).map(|i| 1e-3 * i as f64).collect();
+        let values: Vec<f64> = (0..n).map(|i| (i % 100) as f64).collect();
+        let k = Stiffness::Exponentials(Exponentials::new(50.0, times, values, 2e-3));
+        let started = std::time::Instant::now();
+        let mut sum = 0.0;
+        for j in 0..n {
+            sum += k.at(1e-3 * j as f64 + 5e-4);
+        }
+        assert!(sum > 0.0);
+        let seconds = started.elapsed().as_secs_f64();
+        assert!(seconds < 5.0, "{n} lookups took {seconds} s");
+    }
+
     #[test]
     fn exponentials_relax_continuously_towards_each_target() {
-        let k = Stiffness::Exponentials {
-            initial: 3000.0,
-            times: vec![1.0, 2.0],
-            values: vec![10.0, 2000.0],
-            tau: 0.1,
-        };
+        let k = Stiffness::Exponentials(Exponentials::new(
+            3000.0,
+            vec![1.0, 2.0],
+            vec![10.0, 2000.0],
+            0.1,
+        ));
         assert_eq!(k.at(0.5), 3000.0);
         let at = |t: f64| k.at(t);
         assert!((at(1.1) - (10.0 + 2990.0 * (-1.0f64).exp())).abs() < 1e-9);

@@ -120,12 +120,9 @@ fn stiffness(doc: &EnvironmentDoc) -> Result<Stiffness, ParamError> {
                 times,
                 values,
                 tau,
-            } => Stiffness::Exponentials {
-                initial,
-                times,
-                values,
-                tau,
-            },
+            } => Stiffness::Exponentials(impadm::profile::Exponentials::new(
+                initial, times, values, tau,
+            )),
             StiffnessProfileDoc::Ramp {
                 from,
                 to,
