@@ -306,10 +306,16 @@ pub fn check_stability(config: &StabilityConfig, threads: usize, allow: bool) ->
 
 /// The training set's length keys, as a training configuration names them.
 fn set_keys(set: &TrainingSet) -> String {
+    set_keys_in(set, "training_set")
+}
+
+/// As [`set_keys`], the stiffnesses and draws being `table`'s (`validation` shares the training
+/// set's duration and timing).
+fn set_keys_in(set: &TrainingSet, table: &str) -> String {
     let sim = set.plant.sim();
     let t = sim.timing.sample_period;
     format!(
-        "{} runs (training_set: {} stiffnesses × {} steps × {} draws) of training_set.duration = {} s at the plant's timing.sample_period = {t} s and timing.substeps = {} ({} samples × {} substeps each)",
+        "{} runs ({table}: {} stiffnesses × {} steps × {} draws) of training_set.duration = {} s at the plant's timing.sample_period = {t} s and timing.substeps = {} ({} samples × {} substeps each)",
         set.runs(),
         set.stiffness.len(),
         set.steps.len(),
@@ -383,6 +389,61 @@ pub fn check_train(set: &TrainingSet, opt: &OptimizerSettings, allow: bool) -> R
             bytes(MAX_MEMORY),
             set_keys(set)
         );
+    }
+    Ok(())
+}
+
+/// Duties of the 0.05 grid a normalised set's cost scales are computed from.
+const NORMALISING_DUTIES: f64 = 21.0;
+
+/// Refuses the parts of a training other than its generations past a limit (unless `allow`):
+/// the validation (each of `finalists` networks on every run of the validation set, once at
+/// the end; its kernels' memory) and, with `normalise`, the cost scales (every fixed n of the
+/// 0.05 grid on every run of the training and validation sets, before the first generation).
+pub fn check_train_extras(
+    set: &TrainingSet,
+    validation: Option<(&TrainingSet, usize)>,
+    normalise: bool,
+    allow: bool,
+) -> Result<()> {
+    if allow {
+        return Ok(());
+    }
+    let scales = if normalise { NORMALISING_DUTIES } else { 0.0 };
+    let (w, _) = set_work(set);
+    if scales * w > MAX_STEPS {
+        bail!(
+            "the cost scales of training_set.normalise = true would take {} plant steps, more than the {} allowed: the 21 fixed n of the 0.05 grid on {}; {HINT}",
+            num(scales * w),
+            num(MAX_STEPS),
+            set_keys(set)
+        );
+    }
+    if let Some((v, finalists)) = validation {
+        let (wv, samples) = set_work(v);
+        let total = (finalists as f64 + scales) * wv;
+        if total > MAX_STEPS {
+            let normalised = if normalise {
+                " and the 21 fixed n of its cost scales"
+            } else {
+                ""
+            };
+            bail!(
+                "the validation would take {} plant steps, more than the {} allowed: validation.finalists = {finalists} networks{normalised} on {}; {HINT}",
+                num(total),
+                num(MAX_STEPS),
+                set_keys_in(v, "validation")
+            );
+        }
+        let memory = samples * 40.0;
+        if memory > MAX_MEMORY {
+            bail!(
+                "the validation set would need about {} of memory, more than the {} allowed: {}; {HINT}",
+                bytes(memory),
+                bytes(MAX_MEMORY),
+                set_keys_in(v, "validation")
+            );
+        }
     }
     Ok(())
 }

@@ -5,12 +5,13 @@ use crate::output::OutputLock;
 use anyhow::{Context, Result, anyhow, bail};
 use impadm::RunLabel;
 use impadm::train::{
-    Candidate, Evaluation, HeldOut, HeldOutResult, Spread, TrainingSet, evaluate_reference,
-    simulate_set,
+    Candidate, Evaluation, HeldOut, HeldOutResult, SimdPath, Spread, TrainingSet,
+    simulate_set_observed,
 };
 use impadm_scenario::PlantKind;
-use impadm_scenario::train::load_train_str;
+use impadm_scenario::train::check_train_str;
 use impadm_scenario::weights::{WeightsFile, parse_map_csv};
+use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{Value, json};
 use std::fs;
@@ -133,7 +134,7 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         Some(p) => {
             let text = fs::read_to_string(p)
                 .with_context(|| format!("cannot read training configuration {}", p.display()))?;
-            Some(load_train_str(&text).with_context(|| format!("in {}", p.display()))?)
+            Some(check_train_str(&text).with_context(|| format!("in {}", p.display()))?)
         }
         None => None,
     };
@@ -143,11 +144,15 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
     let plant = weights
         .as_ref()
         .map(|w| w.plant)
-        .or(config.as_ref().map(|c| c.resolved.plant))
+        .or(config.as_ref().map(|c| c.config().resolved.plant))
         .or(args.plant.map(PlantKind::from))
         .unwrap_or(PlantKind::Mass);
+    // A normalised set's cost scales are computed last (a simulation of every fixed n), on the
+    // stiffnesses evaluated, once everything else is checked.
+    let normalise = config.as_ref().is_some_and(|c| c.normalises());
     let mut set = match config {
         Some(c) => {
+            let c = c.config();
             if c.resolved.plant != plant {
                 bail!(
                     "the policy is for the {} but the configuration's plant is the {}",
@@ -155,7 +160,7 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
                     plant_name(c.resolved.plant)
                 );
             }
-            c.set
+            c.set.clone()
         }
         None => match plant {
             PlantKind::Mass => TrainingSet::thesis_mass(),
@@ -173,6 +178,8 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         (Some(s), false) => 24 * s.0.len(),
         (None, false) => 1,
     };
+    // Normalising runs the 21 fixed n once more.
+    let controllers = controllers + if normalise { 21 } else { 0 };
     crate::budget::check_evaluate(&set, controllers, args.allow_large)?;
     // What the report evaluates, as it records it, and as the user wrote it.
     let (source, given) = match &named {
@@ -211,17 +218,29 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         Named::Impedance => ("impedance".into(), Candidate::Impedance),
         Named::Admittance => ("admittance".into(), Candidate::Admittance),
         Named::Duty(n) => (format!("duty_{n}"), Candidate::Fixed(n)),
-        Named::Sweep => return sweep(args, &set),
+        Named::Sweep => return sweep(args, set, normalise),
     };
     let what = Source {
         recorded: &source,
         given: &given,
     };
     if let Some(seeds) = &args.seeds {
-        return heldout(args, &name, &what, set, seeds.0.clone(), &candidate);
+        return heldout(
+            args,
+            &name,
+            &what,
+            set,
+            normalise,
+            seeds.0.clone(),
+            &candidate,
+        );
     }
     let (out, _lock) = report_target(args.out.as_deref(), &format!("{name}.json"), &what)?;
-    let outcomes = simulate_set(&set, &candidate).map_err(|e| anyhow!("{e}"))?;
+    let set = ready(set, normalise)?;
+    let bar = progress(args.quiet, set.runs(), "runs");
+    let outcomes =
+        simulate_set_observed(&set, &candidate, &|| bar.inc(1)).map_err(|e| anyhow!("{e}"))?;
+    bar.finish_and_clear();
     let costs: Vec<Option<f64>> = outcomes.iter().map(|o| o.cost).collect();
     let labels: Vec<RunLabel> = outcomes.iter().map(|o| o.label).collect();
     let eval = Evaluation::from_costs(&set, &costs);
@@ -233,6 +252,29 @@ pub fn run_evaluate(args: &Args) -> Result<()> {
         println!("wrote {}", out.display());
     }
     Ok(())
+}
+
+/// A progress bar over `len` `unit` on stderr (hidden with --quiet, and by indicatif when stderr
+/// is not a terminal), as `simulate`, `sweep`, `stability` and `train` show.
+fn progress(quiet: bool, len: usize, unit: &str) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    ProgressBar::new(len as u64).with_style(
+        ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} {{wide_bar}} {{pos}}/{{len}} {unit}, ETA {{eta}}"
+        ))
+        .expect("a valid template"),
+    )
+}
+
+/// `set` as the configuration asks: with `normalise = true`, each pair's cost divided by its best
+/// fixed n's (a simulation of every n of the 0.05 grid), computed once everything is checked.
+fn ready(set: TrainingSet, normalise: bool) -> Result<TrainingSet> {
+    if !normalise {
+        return Ok(set);
+    }
+    impadm::train::heldout::normalised(&set).map_err(|e| anyhow!("training_set.normalise: {e}"))
 }
 
 fn plant_name(p: PlantKind) -> &'static str {
@@ -402,7 +444,7 @@ fn print_evaluation(name: &str, set: &TrainingSet, e: &Evaluation) {
 
 /// Every fixed duty on the 0.05 grid, the best single one, and the per-stiffness optimum (the
 /// duty minimising the stiffness's summed cost over its steps).
-fn sweep(args: &Args, set: &TrainingSet) -> Result<()> {
+fn sweep(args: &Args, set: TrainingSet, normalise: bool) -> Result<()> {
     let what = Source {
         recorded: "--sweep",
         given: "--sweep",
@@ -414,12 +456,19 @@ fn sweep(args: &Args, set: &TrainingSet) -> Result<()> {
         &what,
     )?;
     let (out, csv_path) = sweep_paths(&json_path)?;
+    let set = &ready(set, normalise)?;
     let duties: Vec<f64> = (0..=20).map(|i| f64::from(i) / 20.0).collect();
+    let bar = progress(args.quiet, duties.len() * set.runs(), "runs");
     let evals: Vec<Evaluation> = duties
         .par_iter()
-        .map(|&n| evaluate_reference(set, &Candidate::Fixed(n)))
-        .collect::<Result<_, _>>()
+        .map(|&n| {
+            let outcomes = simulate_set_observed(set, &Candidate::Fixed(n), &|| bar.inc(1))?;
+            let costs: Vec<Option<f64>> = outcomes.iter().map(|o| o.cost).collect();
+            Ok(Evaluation::from_costs(set, &costs))
+        })
+        .collect::<Result<_, impadm::ParamError>>()
         .map_err(|e| anyhow!("{e}"))?;
+    bar.finish_and_clear();
     let (best_i, best) = evals
         .iter()
         .enumerate()
@@ -517,14 +566,18 @@ fn heldout(
     name: &str,
     what: &Source,
     set: TrainingSet,
+    normalise: bool,
     seeds: Vec<u64>,
     candidate: &Candidate,
 ) -> Result<()> {
     let (out, _lock) = report_target(args.out.as_deref(), &format!("{name}.heldout.json"), what)?;
+    let set = ready(set, normalise)?;
     let protocol = HeldOut::new(set, seeds);
+    let bar = progress(args.quiet, protocol.seeds.len(), "seeds");
     let result = protocol
-        .evaluate(candidate)
+        .evaluate_observed(candidate, SimdPath::detect(), &|| bar.inc(1))
         .map_err(|e| anyhow!("held-out evaluation: {e}"))?;
+    bar.finish_and_clear();
     let mut report = heldout_json(name, &protocol, &result);
     report["policy_source"] = json!(what.recorded);
     write(&out, &(serde_json::to_string_pretty(&report)? + "\n"))?;

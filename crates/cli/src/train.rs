@@ -13,7 +13,7 @@ use impadm::train::optim::{GenerationStats, Observer, OptimizerSettings, Trainer
 use impadm::train::{BatchFitness, Candidate, PlantTemplate, SimdPath, TrainingSet};
 use impadm_plot::{Figure, Panel, Series, save_figure};
 use impadm_scenario::PlantKind;
-use impadm_scenario::train::{TrainConfig, load_train_str};
+use impadm_scenario::train::{CheckedTrain, TrainConfig, check_train_str};
 use impadm_scenario::weights::{Bounds as WeightBounds, Provenance, WeightsFile};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
@@ -202,8 +202,19 @@ fn fresh(args: &Args) -> Result<Start> {
         .config
         .as_ref()
         .ok_or_else(|| anyhow!("give a training configuration (CONFIG) or --resume DIR"))?;
-    let config = load_config(path, args.seed)?;
-    crate::budget::check_train(&config.set, &config.plan.optimizer, args.allow_large)
+    // Everything is checked before the cost scales of a normalised set are computed (a
+    // simulation of every fixed n): the configuration, the limits, the output folder.
+    let checked = load_config(path, args.seed)?;
+    let c = checked.config();
+    crate::budget::check_train(&c.set, &c.plan.optimizer, args.allow_large)
+        .and_then(|()| {
+            crate::budget::check_train_extras(
+                &c.set,
+                c.validation.as_ref().map(|v| (&v.set, v.finalists)),
+                checked.normalises(),
+                args.allow_large,
+            )
+        })
         .with_context(|| format!("in {}", path.display()))?;
     let stem = path
         .file_stem()
@@ -220,6 +231,9 @@ fn fresh(args: &Args) -> Result<Start> {
             out.display()
         );
     }
+    let config = checked
+        .normalise()
+        .with_context(|| format!("in {}", path.display()))?;
     staging.write("config.resolved.toml", resolved_header(&config, path))?;
     staging.write("log.csv", format!("{LOG_HEADER}\n"))?;
     staging.expect(&TRAIN_FILES);
@@ -248,10 +262,11 @@ fn resolved_header(config: &TrainConfig, path: &Path) -> String {
     )
 }
 
-fn load_config(path: &Path, seed: Option<u64>) -> Result<TrainConfig> {
+/// Reads and checks a training configuration (its cost scales not computed yet).
+fn load_config(path: &Path, seed: Option<u64>) -> Result<CheckedTrain> {
     let text = fs::read_to_string(path)
         .with_context(|| format!("cannot read training configuration {}", path.display()))?;
-    let c = load_train_str(&text).with_context(|| format!("in {}", path.display()))?;
+    let c = check_train_str(&text).with_context(|| format!("in {}", path.display()))?;
     Ok(match seed {
         Some(s) => c.with_seed(s),
         None => c,
@@ -291,6 +306,15 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
             path.display()
         )
     })?;
+    // The wall time is outside the checksum (a statistic), but it is added to and reported:
+    // a negative or huge one would end in a negative or non-finite `wall_time_s`.
+    if !(cp.wall_time_s.is_finite() && (0.0..1e12).contains(&cp.wall_time_s)) {
+        bail!(
+            "{} is corrupt (wall_time_s = {}: not a time in seconds); delete the folder's checkpoint.json to start over",
+            path.display(),
+            cp.wall_time_s
+        );
+    }
     if cp.format != FORMAT || cp.version != VERSION {
         bail!(
             "{} is a {} version {} file; this impadm reads {FORMAT} version {VERSION}",
@@ -306,19 +330,20 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
             path.display()
         );
     }
-    let stored = load_train_str(&cp.config)
+    let stored = check_train_str(&cp.config)
         .map_err(|e| anyhow!("{}: its configuration does not load: {e}", path.display()))?;
+    let seed = stored.config().seed;
     if let Some(s) = args.seed
-        && s != stored.seed
+        && s != seed
     {
-        bail!(
-            "--seed {s} does not match the checkpoint's seed {}: resume with the same seed",
-            stored.seed
-        );
+        bail!("--seed {s} does not match the checkpoint's seed {seed}: resume with the same seed");
     }
     if let Some(cfg_path) = &args.config {
-        let given = load_config(cfg_path, Some(args.seed.unwrap_or(stored.seed)))?;
-        let (a, b) = (given.resolved_toml(), stored.resolved_toml());
+        let given = load_config(cfg_path, Some(args.seed.unwrap_or(seed)))?;
+        let (a, b) = (
+            given.config().resolved_toml(),
+            stored.config().resolved_toml(),
+        );
         if a != b {
             let diff = a.lines().zip(b.lines()).find(|(x, y)| x != y).map_or_else(
                 || "(one has more lines)".to_string(),
@@ -331,7 +356,7 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
             );
         }
     }
-    if cp.trainer.plan != stored.plan || cp.trainer.seed != stored.seed {
+    if cp.trainer.plan != stored.config().plan || cp.trainer.seed != seed {
         bail!(
             "{} is inconsistent: its state was not made by its configuration",
             path.display()
@@ -350,6 +375,10 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
             cp.log_rows
         );
     }
+    // Checked in full: now the cost scales of a normalised set (the slow part).
+    let stored = stored
+        .normalise()
+        .map_err(|e| anyhow!("{}: its configuration does not load: {e}", path.display()))?;
     lines.truncate(1 + cp.log_rows as usize);
     write_atomic(&log_path, lines.join("\n") + "\n")?;
     Ok((

@@ -297,15 +297,69 @@ fn bad(key: &str, message: impl Into<String>) -> ScenarioError {
     ScenarioError::schema("", key, message)
 }
 
-/// Loads a training configuration from TOML text.
+/// Loads a training configuration from TOML text: [`check_train_str`], then
+/// [`CheckedTrain::normalise`] (which, with `normalise = true`, runs every fixed n).
 pub fn load_train_str(text: &str) -> Result<TrainConfig, ScenarioError> {
+    check_train_str(text)?.normalise()
+}
+
+/// A training configuration parsed and checked in full, whose cost scales are not computed yet:
+/// with `normalise = true` they take a simulation of every fixed n on every run of the training
+/// and validation sets, so a caller checks the configuration and its own limits first and then
+/// calls [`Self::normalise`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedTrain {
+    config: TrainConfig,
+    normalise: bool,
+}
+
+impl CheckedTrain {
+    /// The configuration; its sets carry no cost scales yet.
+    pub fn config(&self) -> &TrainConfig {
+        &self.config
+    }
+
+    /// Whether [`Self::normalise`] runs simulations (`training_set.normalise = true`).
+    pub fn normalises(&self) -> bool {
+        self.normalise
+    }
+
+    /// The same configuration with another seed.
+    #[must_use]
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.config = self.config.with_seed(seed);
+        self
+    }
+
+    /// The configuration ready to train: with `normalise = true`, the training and validation
+    /// sets' costs divided by their best fixed n's (a simulation of every n of the 0.05 grid
+    /// on every run); otherwise as checked.
+    pub fn normalise(self) -> Result<TrainConfig, ScenarioError> {
+        let mut c = self.config;
+        if self.normalise {
+            if let Some(v) = &mut c.validation {
+                v.set = normalise(v.set.clone(), "validation")?;
+            }
+            c.set = normalise(c.set, "training_set.normalise")?;
+        }
+        Ok(c)
+    }
+}
+
+/// Parses and checks a training configuration from TOML text, every key and value, without
+/// running a simulation (see [`CheckedTrain`]).
+pub fn check_train_str(text: &str) -> Result<CheckedTrain, ScenarioError> {
     let value: toml::Value = text
         .parse::<toml::Table>()
         .map(toml::Value::Table)
         .map_err(|e| ScenarioError::Syntax(e.to_string()))?;
     let doc: TrainDoc =
         crate::error::deserialize_named(value).map_err(|(key, message)| bad(&key, message))?;
-    resolve(doc)
+    let normalise = doc.training_set.normalise == Some(true);
+    Ok(CheckedTrain {
+        config: resolve(doc)?,
+        normalise,
+    })
 }
 
 fn resolve(doc: TrainDoc) -> Result<TrainConfig, ScenarioError> {
@@ -334,11 +388,7 @@ fn resolve(doc: TrainDoc) -> Result<TrainConfig, ScenarioError> {
     let seed = doc.seed.unwrap_or(1);
     let validation = match &doc.validation {
         None => None,
-        Some(v) => Some(validation(
-            v,
-            &set,
-            doc.training_set.normalise == Some(true),
-        )?),
+        Some(v) => Some(validation(v, &set)?),
     };
     let mut resolved = resolved_doc(&doc, &set, &plan, seed);
     resolved.validation = validation.as_ref().map(|v| ValidationDoc {
@@ -347,11 +397,6 @@ fn resolve(doc: TrainDoc) -> Result<TrainConfig, ScenarioError> {
         stiffness: Some(StiffnessListDoc::List(v.set.stiffness.clone())),
         finalists: Some(v.finalists),
     });
-    let set = if doc.training_set.normalise == Some(true) {
-        normalise(set, "training_set.normalise")?
-    } else {
-        set
-    };
     Ok(TrainConfig {
         title: doc.title.clone(),
         set,
@@ -366,11 +411,7 @@ fn normalise(set: TrainingSet, key: &str) -> Result<TrainingSet, ScenarioError> 
     impadm::train::heldout::normalised(&set).map_err(|e| bad(key, e.to_string()))
 }
 
-fn validation(
-    v: &ValidationDoc,
-    set: &TrainingSet,
-    normalise_it: bool,
-) -> Result<Validation, ScenarioError> {
+fn validation(v: &ValidationDoc, set: &TrainingSet) -> Result<Validation, ScenarioError> {
     let mut s = set.clone();
     s.noise_seed = v.noise_seed.unwrap_or(101);
     if s.noise_seed == set.noise_seed {
@@ -399,11 +440,6 @@ fn validation(
             format!("{finalists}: must be 1 to 1000"),
         ));
     }
-    let s = if normalise_it {
-        normalise(s, "validation")?
-    } else {
-        s
-    };
     Ok(Validation { set: s, finalists })
 }
 

@@ -120,6 +120,15 @@ impl Evaluation {
 
 /// Runs `candidate` on every run of `set` with the scalar simulator.
 pub fn simulate_set(set: &TrainingSet, candidate: &Candidate) -> Result<Vec<Outcome>, ParamError> {
+    simulate_set_observed(set, candidate, &|| {})
+}
+
+/// As [`simulate_set`], calling `done` after each run (a progress count).
+pub fn simulate_set_observed(
+    set: &TrainingSet,
+    candidate: &Candidate,
+    done: &dyn Fn(),
+) -> Result<Vec<Outcome>, ParamError> {
     set.validate()?;
     if let Candidate::Neural(n) = candidate
         && n.inputs() != set.plant.inputs()
@@ -137,7 +146,7 @@ pub fn simulate_set(set: &TrainingSet, candidate: &Candidate) -> Result<Vec<Outc
     set.run_specs()
         .map(|r| {
             let spec = candidate.spec(r.stiffness);
-            match &set.plant {
+            let outcome = match &set.plant {
                 PlantTemplate::Mass(_) => set
                     .mass_setup(&r)
                     .expect("mass plant")
@@ -146,7 +155,9 @@ pub fn simulate_set(set: &TrainingSet, candidate: &Candidate) -> Result<Vec<Outc
                     .arm_setup(&r)
                     .expect("arm plant")
                     .run_spec(&spec, &mut ()),
-            }
+            };
+            done();
+            outcome
         })
         .collect()
 }

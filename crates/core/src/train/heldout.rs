@@ -213,6 +213,17 @@ impl HeldOut {
         policy: &Candidate,
         simd: SimdPath,
     ) -> Result<HeldOutResult, ParamError> {
+        self.evaluate_observed(policy, simd, &|| {})
+    }
+
+    /// As [`Self::evaluate_on`], calling `done` after each seed's runs (a progress count; the
+    /// seeds run in parallel).
+    pub fn evaluate_observed(
+        &self,
+        policy: &Candidate,
+        simd: SimdPath,
+        done: &(dyn Fn() + Sync),
+    ) -> Result<HeldOutResult, ParamError> {
         self.validate()?;
         if let Candidate::Neural(n) = policy
             && n.inputs() != self.set.plant.inputs()
@@ -236,11 +247,13 @@ impl HeldOut {
             .map(|&seed| {
                 let set = self.seed_set(seed);
                 let fit = BatchFitness::with_simd(set.clone(), simd)?;
-                Ok(fit
+                let costs: Vec<Vec<f64>> = fit
                     .costs(&candidates)
                     .into_iter()
                     .map(|c| c.into_iter().map(|c| c.unwrap_or(set.penalty)).collect())
-                    .collect())
+                    .collect();
+                done();
+                Ok(costs)
             })
             .collect::<Result<_, ParamError>>()?;
         let penalty = self.set.penalty;

@@ -20,7 +20,7 @@ pub mod optim;
 pub mod set;
 pub mod simd;
 
-pub use fitness::{Candidate, Evaluation, evaluate_reference, simulate_set};
+pub use fitness::{Candidate, Evaluation, evaluate_reference, simulate_set, simulate_set_observed};
 pub use heldout::{HeldOut, HeldOutResult, Spread, StiffnessResult, Wins};
 pub use kernel::BatchFitness;
 pub use set::{PlantTemplate, RunSpec, TrainingSet};
