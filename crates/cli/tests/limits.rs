@@ -4,61 +4,11 @@
 //! streams its trace. Every child is killed after a deadline, so a regression (an input that
 //! runs for hours) fails instead of hanging.
 
-use std::io::Read;
+mod common;
+
+use common::{DEADLINE, assert_cli_refuses, assert_refused, configs, impadm, os, scenarios};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn scenarios() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
-}
-
-fn configs() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
-}
-
-/// Runs impadm with `args`, killing it after `limit` (a failure). Returns (success, stdout,
-/// stderr).
-fn impadm(args: &[&std::ffi::OsStr], limit: Duration) -> (bool, String, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_impadm"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    let status = loop {
-        if let Some(st) = child.try_wait().unwrap() {
-            break st;
-        }
-        if started.elapsed() > limit {
-            child.kill().unwrap();
-            child.wait().unwrap();
-            panic!("impadm {args:?} still ran after {limit:?}: not refused up front");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let (mut out, mut err) = (String::new(), String::new());
-    child
-        .stdout
-        .take()
-        .unwrap()
-        .read_to_string(&mut out)
-        .unwrap();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut err)
-        .unwrap();
-    (status.success(), out, err)
-}
-
-const DEADLINE: Duration = Duration::from_secs(60);
-
-fn os(s: &str) -> &std::ffi::OsStr {
-    std::ffi::OsStr::new(s)
-}
 
 /// `impadm simulate` of the scenario `text` into a fresh folder: (success, stderr, folder).
 fn simulate(text: &str, extra: &[&str]) -> (bool, String, tempfile::TempDir) {
@@ -75,14 +25,6 @@ fn simulate(text: &str, extra: &[&str]) -> (bool, String, tempfile::TempDir) {
     args.extend(extra.iter().map(|s| os(s)));
     let (ok, _, err) = impadm(&args, DEADLINE);
     (ok, err, tmp)
-}
-
-fn assert_refused(ok: bool, err: &str, needles: &[&str]) {
-    assert!(!ok, "accepted; stderr: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{n:?} not in: {err}");
-    }
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 const MASS: &str = "plant = \"mass\"\n[environment]\nstiffness = 1300\n[controller]\nkind = \"hybrid\"\nduty = 0.6\n";
@@ -151,7 +93,7 @@ fn simulate_streams_every_sample_and_shows_no_bar_off_a_terminal() {
 fn a_sweep_past_the_step_limit_is_refused_naming_the_grid_and_duration() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
-    let (ok, _, err) = impadm(
+    assert_cli_refuses(
         &[
             os("sweep"),
             scenarios().join("sweep_mass_steps.toml").as_os_str(),
@@ -163,11 +105,6 @@ fn a_sweep_past_the_step_limit_is_refused_naming_the_grid_and_duration() {
             out.as_os_str(),
             os("-q"),
         ],
-        DEADLINE,
-    );
-    assert_refused(
-        ok,
-        &err,
         &[
             "plant steps",
             "101 points",
@@ -182,59 +119,39 @@ fn a_sweep_past_the_step_limit_is_refused_naming_the_grid_and_duration() {
 fn thread_counts_are_bounded() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
+    let sweep = scenarios().join("sweep_mass_steps.toml");
+    let train = configs().join("mass_budget.toml");
+    let stability = configs().join("stability_mass.toml");
     for n in ["0", "100000"] {
-        let (ok, _, err) = impadm(
-            &[
+        // Each command refuses in its own words, naming the flag.
+        let needle = if n == "0" {
+            "must be at least 1".to_string()
+        } else {
+            format!("--threads {n}: at most")
+        };
+        let mut commands = vec![
+            vec![
                 os("sweep"),
-                scenarios().join("sweep_mass_steps.toml").as_os_str(),
+                sweep.as_os_str(),
                 os("--grid"),
                 os("controller.duty=0,1"),
+            ],
+            vec![os("train"), train.as_os_str()],
+        ];
+        if n != "0" {
+            commands.push(vec![os("stability"), stability.as_os_str()]);
+        }
+        for mut args in commands {
+            args.extend([
                 os("--threads"),
                 os(n),
                 os("--out"),
                 out.as_os_str(),
                 os("-q"),
-            ],
-            DEADLINE,
-        );
-        let needle = if n == "0" {
-            "must be at least 1".to_string()
-        } else {
-            format!("--threads {n}: at most")
-        };
-        assert_refused(ok, &err, &[&needle, "--threads"]);
-        let (ok, _, err) = impadm(
-            &[
-                os("train"),
-                configs().join("mass_budget.toml").as_os_str(),
-                os("--threads"),
-                os(n),
-                os("--out"),
-                out.as_os_str(),
-                os("-q"),
-            ],
-            DEADLINE,
-        );
-        let needle = if n == "0" {
-            "must be at least 1".to_string()
-        } else {
-            format!("--threads {n}: at most")
-        };
-        assert_refused(ok, &err, &[&needle, "--threads"]);
+            ]);
+            assert_cli_refuses(&args, &[&needle, "--threads"]);
+        }
     }
-    let (ok, _, err) = impadm(
-        &[
-            os("stability"),
-            configs().join("stability_mass.toml").as_os_str(),
-            os("--threads"),
-            os("100000"),
-            os("--out"),
-            out.as_os_str(),
-            os("-q"),
-        ],
-        DEADLINE,
-    );
-    assert_refused(ok, &err, &["--threads 100000", "at most"]);
     assert!(!out.exists());
 }
 
@@ -278,7 +195,7 @@ fn a_training_whose_generation_passes_the_limit_is_refused() {
     let file = tmp.path().join("c.toml");
     std::fs::write(&file, format!("{text}\n[training_set]\nduration = 1e4\n")).unwrap();
     let out = tmp.path().join("out");
-    let (ok, _, err) = impadm(
+    assert_cli_refuses(
         &[
             os("train"),
             file.as_os_str(),
@@ -286,11 +203,6 @@ fn a_training_whose_generation_passes_the_limit_is_refused() {
             out.as_os_str(),
             os("-q"),
         ],
-        DEADLINE,
-    );
-    assert_refused(
-        ok,
-        &err,
         &[
             "one generation",
             "training_set.duration = 10000",
@@ -300,7 +212,7 @@ fn a_training_whose_generation_passes_the_limit_is_refused() {
     assert!(!out.exists());
     // One evaluation of 34 runs of 1e4 s is 3.4e9 plant steps, inside the limit; of 1e5 s, not.
     std::fs::write(&file, format!("{text}\n[training_set]\nduration = 1e5\n")).unwrap();
-    let (ok, _, err) = impadm(
+    assert_cli_refuses(
         &[
             os("evaluate"),
             os("--duty"),
@@ -311,11 +223,220 @@ fn a_training_whose_generation_passes_the_limit_is_refused() {
             tmp.path().join("e.json").as_os_str(),
             os("-q"),
         ],
-        DEADLINE,
+        &["training_set.duration = 100000", "--allow-large"],
+    );
+}
+
+/// The recommended 1-DOF config (normalised: its cost scales take a simulation of every fixed n
+/// on 47 stiffnesses × 2 steps × 4 draws, about a minute in a debug build) with `extra` added
+/// to its `[training_set]`, after `normalise = true`.
+fn normalised_config(dir: &Path, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(configs().join("mass.toml")).unwrap();
+    assert!(
+        text.contains("normalise = true\n"),
+        "configs/mass.toml normalises"
+    );
+    let file = dir.join("normalised.toml");
+    std::fs::write(
+        &file,
+        text.replace("normalise = true\n", &format!("normalise = true\n{extra}")),
+    )
+    .unwrap();
+    file
+}
+
+/// A limit, a folder or a key that `train` and `evaluate` refuse is refused at once with a
+/// normalised set too: the cost scales (simulations) were computed while loading, before any
+/// other check, so a config over the step limit ran for hours before being refused.
+#[test]
+fn a_normalised_config_is_checked_before_any_simulation() {
+    let fast = Duration::from_secs(20);
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let long = normalised_config(tmp.path(), "duration = 1e4\n");
+    let started = Instant::now();
+    let (ok, _, err) = impadm(
+        &[
+            os("train"),
+            long.as_os_str(),
+            os("--out"),
+            out.as_os_str(),
+            os("-q"),
+        ],
+        fast,
     );
     assert_refused(
         ok,
         &err,
-        &["training_set.duration = 100000", "--allow-large"],
+        &["training_set.duration = 10000", "--allow-large"],
     );
+    let (ok, _, err) = impadm(
+        &[
+            os("evaluate"),
+            os("--duty"),
+            os("0.5"),
+            os("--config"),
+            long.as_os_str(),
+            os("--out"),
+            tmp.path().join("e.json").as_os_str(),
+            os("-q"),
+        ],
+        fast,
+    );
+    assert_refused(
+        ok,
+        &err,
+        &["training_set.duration = 10000", "--allow-large"],
+    );
+    assert!(!out.exists() && !tmp.path().join("e.json").exists());
+    // The output folder is checked before the cost scales too.
+    let mine = tmp.path().join("mine");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("notes.txt"), "mine").unwrap();
+    let plain = normalised_config(tmp.path(), "");
+    let (ok, _, err) = impadm(
+        &[
+            os("train"),
+            plain.as_os_str(),
+            os("--out"),
+            mine.as_os_str(),
+            os("-q"),
+        ],
+        fast,
+    );
+    assert_refused(ok, &err, &["not an impadm output folder", "notes.txt"]);
+    assert_eq!(
+        std::fs::read_to_string(mine.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    println!("three refusals in {:?}", started.elapsed());
+}
+
+/// Runs `impadm args` on a pseudo-terminal (util-linux `script`), returning what it drew there
+/// (stdout and stderr together), or `None` where `script` is missing.
+fn on_a_terminal(args: &[&str]) -> Option<String> {
+    let mut cmd = String::from(env!("CARGO_BIN_EXE_impadm"));
+    for a in args {
+        cmd.push_str(&format!(" '{a}'"));
+    }
+    let out = std::process::Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .stdin(std::process::Stdio::null())
+        .output()
+        .ok()?;
+    assert!(
+        out.status.success(),
+        "{cmd}: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    Some(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// `evaluate` shows a progress bar on a terminal (runs, the sweep's 21 × 34 runs, held-out
+/// seeds), none with --quiet, and none off a terminal.
+#[test]
+fn evaluate_shows_progress_on_a_terminal_only() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = |name: &str| tmp.path().join(name).display().to_string();
+    let (a, b, c) = (out("a.json"), out("b.json"), out("c.json"));
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &["evaluate", "--duty", "0.5", "--out", a.as_str()],
+            "/34 runs",
+        ),
+        (&["evaluate", "--sweep", "--out", b.as_str()], "/714 runs"),
+        (
+            &[
+                "evaluate",
+                "impedance",
+                "--seeds",
+                "1001..1002",
+                "--out",
+                c.as_str(),
+            ],
+            "/2 seeds",
+        ),
+    ];
+    for (args, bar) in cases {
+        let Some(drawn) = on_a_terminal(args) else {
+            println!("no `script` on this machine: the terminal half is not checked");
+            break;
+        };
+        assert!(drawn.contains(bar), "no {bar:?} bar in: {drawn}");
+        let mut quiet = args.to_vec();
+        quiet.push("-q");
+        let drawn = on_a_terminal(&quiet).unwrap();
+        assert!(drawn.trim().is_empty(), "--quiet drew: {drawn}");
+    }
+    // Off a terminal (stderr a pipe) indicatif draws nothing.
+    let (ok, stdout, err) = impadm(
+        &[os("evaluate"), os("--duty"), os("0.5"), os("--out"), os(&a)],
+        DEADLINE,
+    );
+    assert!(ok && stdout.contains("F = "), "{err}");
+    assert!(err.is_empty(), "{err}");
+}
+
+/// A validation set past the limits was accepted: 10 000 stiffnesses × 2 steps × 1000 draws
+/// (2·10^7 runs, each finalist on all of them at the end, ~800 GB of precomputed references)
+/// trained and then grew past 5 GB. Refused up front, naming the validation's keys.
+#[test]
+fn a_validation_set_past_the_limits_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("v.toml");
+    let out = tmp.path().join("out");
+    std::fs::write(
+        &file,
+        "plant = \"mass\"\n[validation]\ndraws = 1000\nstiffness = { from = 10, to = 100000, step = 10 }\nfinalists = 2\n[optimizer]\nkind = \"ga\"\npopulation = 16\nmax_generations = 1\n",
+    )
+    .unwrap();
+    let train = [
+        os("train"),
+        file.as_os_str(),
+        os("--out"),
+        out.as_os_str(),
+        os("-q"),
+    ];
+    assert_cli_refuses(
+        &train,
+        &[
+            "the validation would take",
+            "validation.finalists = 2",
+            "10000 stiffnesses",
+            "1000 draws",
+            "--allow-large",
+        ],
+    );
+    assert!(!out.exists());
+    // Within the step limit (one finalist on 4·10^5 one-second runs is 4e9 steps), past the
+    // memory limit (4·10^8 samples of ~40 bytes).
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("to = 100000", "to = 2000")
+        .replace("finalists = 2", "finalists = 1");
+    std::fs::write(&file, text).unwrap();
+    assert_cli_refuses(
+        &train,
+        &[
+            "the validation set would need about",
+            "GiB",
+            "--allow-large",
+        ],
+    );
+    // The cost scales of a normalised set are the 21 fixed n on every run: 50 runs of 1000 s
+    // are 5e8 plant steps, a generation of 2 is 1e9, the scales 1.05e10, past the limit.
+    std::fs::write(
+        &file,
+        "plant = \"mass\"\n[training_set]\nnormalise = true\nduration = 1e3\nstiffness = { from = 10, to = 250, step = 10 }\n[optimizer]\nkind = \"ga\"\npopulation = 2\n",
+    )
+    .unwrap();
+    assert_cli_refuses(
+        &train,
+        &[
+            "the cost scales of training_set.normalise = true would take 1.05e10 plant steps",
+            "25 stiffnesses",
+            "--allow-large",
+        ],
+    );
+    assert!(!out.exists());
 }

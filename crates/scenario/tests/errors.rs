@@ -1,34 +1,14 @@
 //! Every bad input names its key and its value (issue: "Bad input gets a clear error naming the
 //! key and the value").
 
+mod common;
+
+use common::{BASE, fails_naming};
 use impadm_scenario::{Override, ScenarioError, load_str};
 
-const BASE: &str = r#"
-plant = "mass"
-[controller]
-kind = "hybrid"
-duty = 0.6
-[environment]
-stiffness = 1300
-"#;
-
+/// [`BASE`] with the `--set` overrides `sets`.
 fn load_with(sets: &[&str]) -> Result<impadm_scenario::Scenario, ScenarioError> {
-    let o: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
-    load_str(BASE, &o)
-}
-
-/// Asserts that `sets` applied to the base scenario fail with a message holding every `needle`.
-fn fails_naming(sets: &[&str], needles: &[&str]) {
-    let msg = match load_with(sets) {
-        Ok(_) => panic!("{sets:?} was accepted"),
-        Err(e) => e.to_string(),
-    };
-    for n in needles {
-        assert!(
-            msg.contains(n),
-            "{sets:?}: message {msg:?} does not mention {n:?}"
-        );
-    }
+    common::load_with(BASE, sets)
 }
 
 #[test]

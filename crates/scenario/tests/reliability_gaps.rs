@@ -1,37 +1,13 @@
 //! Issue 11 items 7 and 8 in the scenario formats: each test reproduces one reported gap (it
 //! failed before the fix) and checks that the message names what the user wrote.
 
+mod common;
+
+use common::{BASE, has_all, load_with, message};
 use impadm_scenario::stability::load_stability_str_at;
 use impadm_scenario::train::load_train_str;
-use impadm_scenario::{Override, ScenarioError, load_str};
+use impadm_scenario::{Override, load_str};
 use std::path::Path;
-
-const BASE: &str = r#"
-plant = "mass"
-[controller]
-kind = "hybrid"
-duty = 0.6
-[environment]
-stiffness = 1300
-"#;
-
-fn message(r: Result<impl std::fmt::Debug, ScenarioError>) -> String {
-    match r {
-        Ok(v) => panic!("accepted: {v:?}"),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn has_all(msg: &str, needles: &[&str]) {
-    for n in needles {
-        assert!(msg.contains(n), "message {msg:?} does not mention {n:?}");
-    }
-}
-
-fn load_with(text: &str, sets: &[&str]) -> Result<impadm_scenario::Scenario, ScenarioError> {
-    let o: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
-    load_str(text, &o)
-}
 
 /// Item 7: `duration = 1e-13` gave a run of 0 samples with cost 0, and a resolved file with
 /// `duration = 0.0` that did not load again.
@@ -228,4 +204,43 @@ fn training_settings_that_cannot_work_are_refused() {
         &["refine.optimizer.fitness_limit", "nan"],
     );
     assert!(load_train_str(&cfg("fitness_limit = 1e-6")).is_ok());
+}
+
+/// Item 6 (left over): loading a normalised config ran every fixed n on every run before the
+/// caller could check anything else. `check_train_str` checks every key without a simulation;
+/// `normalise` then computes the cost scales of the training and the validation set.
+#[test]
+fn a_normalised_config_is_checked_without_a_simulation() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/mass.toml"),
+    )
+    .unwrap();
+    let started = std::time::Instant::now();
+    let checked = impadm_scenario::train::check_train_str(&text).unwrap();
+    let seconds = started.elapsed().as_secs_f64();
+    assert!(checked.normalises());
+    let c = checked.config();
+    assert!(
+        c.set.cost_scale.is_empty(),
+        "scales computed while checking"
+    );
+    let v = c.validation.as_ref().unwrap();
+    assert!(v.set.cost_scale.is_empty());
+    // Checking is parsing: far below the ~10^4 one-second runs the scales take.
+    assert!(seconds < 2.0, "checking took {seconds} s");
+    // A bad value after `normalise = true` is named by the check.
+    let bad = text.replace("normalise = true\n", "normalise = true\npenalty = -1\n");
+    has_all(
+        &message(impadm_scenario::train::check_train_str(&bad)),
+        &["training_set.penalty", "-1"],
+    );
+    // Normalising a small set fills the scales of both sets, one per (stiffness, step).
+    let small = "plant = \"mass\"\n[training_set]\nstiffness = [10, 1610]\nduration = 0.2\nnormalise = true\n[validation]\nstiffness = [500]\ndraws = 1\n";
+    let c = impadm_scenario::train::check_train_str(small)
+        .unwrap()
+        .normalise()
+        .unwrap();
+    assert_eq!(c.set.cost_scale.len(), 4);
+    assert_eq!(c.validation.as_ref().unwrap().set.cost_scale.len(), 2);
+    assert_eq!(c, load_train_str(small).unwrap());
 }
