@@ -611,3 +611,29 @@ fn zero_threads_and_negative_numbers_are_read_as_written() {
         "{e}"
     );
 }
+
+/// `evaluate --config` with a normalised set and `--stiffness`: the cost scales are computed on
+/// the stiffnesses evaluated (they were computed at load for the config's two, and the
+/// evaluation of three was refused: "cost_scale = 4: needs one factor per (stiffness, step)
+/// pair: 6").
+#[test]
+fn evaluate_normalises_on_the_stiffnesses_it_evaluates() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = config(
+        tmp.path(),
+        "plant = \"mass\"\n[training_set]\nstiffness = [10, 1610]\nduration = 0.2\nnormalise = true\n",
+    );
+    let out = tmp.path().join("e.json");
+    let o = impadm()
+        .args(["evaluate", "--duty", "0.5", "--config", s(&cfg)])
+        .args(["--stiffness", "700,1500,2100", "--out", s(&out), "-q"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = json(&out);
+    assert_eq!(r["runs"].as_array().unwrap().len(), 6);
+    // Each pair's cost is over the best fixed n's of the 0.05 grid, which holds n = 0.5: every
+    // ratio is at least 1, so each step's reward (a sum over 3 stiffnesses) at least 3.
+    let f = r["F"].as_f64().unwrap();
+    assert!(f >= 3.0 * (1.0 - 1e-9), "F = {f}");
+}
