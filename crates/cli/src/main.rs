@@ -2,6 +2,8 @@
 //! controller. See `impadm --help`.
 
 mod budget;
+#[cfg(test)]
+mod capture;
 mod evaluate;
 mod output;
 mod reproduce;
@@ -119,7 +121,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Stability(args) => stability::run(&args),
-        Command::Train(args) => train::run_train(&args),
+        Command::Train(args) => train::run_cli(&args),
         Command::Evaluate(args) => evaluate::run_evaluate(&args),
     };
     match result {

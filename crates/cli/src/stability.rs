@@ -82,6 +82,12 @@ fn extra_columns(plant: PlantKind) -> &'static [&'static str] {
 }
 
 pub fn run(args: &Args) -> Result<()> {
+    run_counted(args, None)
+}
+
+/// As [`run`], counting the grid points on `counter` (`impadm reproduce`'s sub-task line)
+/// instead of a bar of its own.
+pub fn run_counted(args: &Args, counter: Option<&ProgressBar>) -> Result<()> {
     let path = &args.config;
     if !path.is_file() {
         bail!(
@@ -108,21 +114,21 @@ pub fn run(args: &Args) -> Result<()> {
         .with_context(|| format!("in config {}", path.display()))?;
     // The output folder is locked and checked before the grid runs.
     let staging = Staging::new(&out, "stability")?;
-    let bar = if args.quiet {
+    let bar = if let Some(c) = counter {
+        c.set_length(points as u64);
+        c.clone()
+    } else if args.quiet {
         ProgressBar::hidden()
     } else {
-        let b = ProgressBar::new(points as u64);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} grid points, {per_sec}, {elapsed} (eta {eta})",
-            )
-            .expect("a valid progress template"),
-        );
+        let b = ProgressBar::new(points as u64).with_style(bar_style());
+        b.enable_steady_tick(std::time::Duration::from_millis(250));
         b
     };
     let start = Instant::now();
     let rows = pool.install(|| compute(&config, &|| bar.inc(1)))?;
-    bar.finish_and_clear();
+    if counter.is_none() {
+        bar.finish_and_clear();
+    }
     let seconds = start.elapsed().as_secs_f64();
     write_outputs(&staging, path, &config, &title, &rows)?;
     let done = staging.commit()?;
@@ -137,6 +143,63 @@ pub fn run(args: &Args) -> Result<()> {
         println!("wrote {}", done.dir.display());
     }
     Ok(())
+}
+
+/// The bar of `impadm stability`: grid points, their mean rate over the run so far and the time
+/// left at that rate (issue 14: indicatif's smoothed `{eta}` showed "eta 5s" at 16, 28 and 39 s
+/// of a 45 s run, and `{per_sec}` "886.6539/s").
+fn bar_style() -> ProgressStyle {
+    ProgressStyle::with_template("{bar:40} {pos}/{len} grid points, {rate}, {elapsed}{left}")
+        .expect("a valid progress template")
+        .with_key(
+            "rate",
+            |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = w.write_str(&rate_text(s.pos(), s.elapsed().as_secs_f64()));
+            },
+        )
+        .with_key(
+            "left",
+            |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let left = s
+                    .len()
+                    .and_then(|len| time_left(s.pos(), len, s.elapsed().as_secs_f64()));
+                if let Some(left) = left {
+                    let _ = write!(w, ", about {} left", duration_text(left));
+                }
+            },
+        )
+}
+
+/// `"887 points/s"`: the mean rate since the start, whole numbers (one decimal below 10).
+fn rate_text(pos: u64, elapsed_s: f64) -> String {
+    if pos == 0 || elapsed_s <= 0.0 {
+        return "… points/s".into();
+    }
+    let r = pos as f64 / elapsed_s;
+    if r < 10.0 {
+        format!("{r:.1} points/s")
+    } else {
+        format!("{r:.0} points/s")
+    }
+}
+
+/// The seconds left at the mean rate so far, once there is something to go on (a second and
+/// 1 % of the points done); `None` before, and when done.
+fn time_left(pos: u64, len: u64, elapsed_s: f64) -> Option<f64> {
+    if pos >= len || elapsed_s < 1.0 || pos * 100 < len {
+        return None;
+    }
+    Some(elapsed_s * (len - pos) as f64 / pos as f64)
+}
+
+/// `"45 s"`, `"3 min 20 s"`.
+fn duration_text(s: f64) -> String {
+    let s = s.round() as u64;
+    if s < 60 {
+        format!("{s} s")
+    } else {
+        format!("{} min {:02} s", s / 60, s % 60)
+    }
 }
 
 /// Every grid point's `ρ`, in the grid's order; `tick` after each.
@@ -573,6 +636,35 @@ fn table(title: &str, config: &StabilityConfig, rows: &[Row]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 14: the bar showed "eta 5s" that stayed and a rate "886.6539/s". The rate is a
+    /// whole number of points per second; the time left is the mean rate's, shown once there
+    /// is something to go on, and falls as the run goes on.
+    #[test]
+    fn the_bar_shows_a_sane_rate_and_a_falling_time_left() {
+        assert_eq!(rate_text(8866, 10.0), "887 points/s");
+        assert_eq!(rate_text(55, 10.0), "5.5 points/s");
+        assert_eq!(rate_text(0, 0.0), "… points/s");
+        assert_eq!(time_left(1000, 4000, 16.0), Some(48.0));
+        assert_eq!(time_left(2000, 4000, 28.0), Some(28.0));
+        assert_eq!(time_left(3500, 4000, 39.0).map(f64::round), Some(6.0));
+        assert_eq!(time_left(10, 4000, 5.0), None, "too early to tell");
+        assert_eq!(time_left(4000, 4000, 45.0), None);
+        assert_eq!(duration_text(48.4), "48 s");
+        assert_eq!(duration_text(200.0), "3 min 20 s");
+        let cap = crate::capture::Capture::default();
+        let bar = ProgressBar::with_draw_target(Some(4000), cap.target()).with_style(bar_style());
+        bar.set_position(1000);
+        bar.abandon(); // a finished bar is always drawn
+        let text = cap.text();
+        assert!(text.contains("1000/4000 grid points"), "{text}");
+        assert!(text.contains("points/s") && !text.contains("eta"), "{text}");
+        let rate = text
+            .split(", ")
+            .find(|p| p.ends_with("points/s"))
+            .unwrap_or_default();
+        assert!(!rate.contains('.') || rate.starts_with('…'), "{rate}");
+    }
 
     fn row(rho: f64, extra: Vec<f64>, converged: bool) -> Row {
         Row {

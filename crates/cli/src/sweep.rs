@@ -103,6 +103,12 @@ fn run_point(scenario: &Scenario) -> Result<PointResult> {
 }
 
 pub fn run(args: &Args) -> Result<()> {
+    run_counted(args, None)
+}
+
+/// As [`run`], counting the grid points on `counter` (`impadm reproduce`'s sub-task line)
+/// instead of a bar of its own.
+pub fn run_counted(args: &Args, counter: Option<&ProgressBar>) -> Result<()> {
     let started = Instant::now();
     // Everything is checked before anything runs or is written.
     let axes = args
@@ -192,7 +198,10 @@ pub fn run(args: &Args) -> Result<()> {
     let staging = Staging::new(&out, "sweep")?;
 
     // Simulate in parallel; each run's noise comes from its own seed, not from thread order.
-    let bar = if args.quiet {
+    let bar = if let Some(c) = counter {
+        c.set_length(points.len() as u64);
+        c.clone()
+    } else if args.quiet {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(points.len() as u64).with_style(
@@ -210,7 +219,9 @@ pub fn run(args: &Args) -> Result<()> {
             .progress_with(bar.clone())
             .collect()
     });
-    bar.finish_and_clear();
+    if counter.is_none() {
+        bar.finish_and_clear();
+    }
     let sim_time = sim_started.elapsed().as_secs_f64();
     let results = results
         .into_iter()

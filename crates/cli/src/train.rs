@@ -21,7 +21,8 @@ use std::fs;
 use std::io::Write;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 /// Arguments of `impadm train`.
 #[derive(clap::Args, Debug)]
@@ -118,6 +119,77 @@ pub fn parse_simd(v: &str) -> Result<SimdPath> {
 const LOG_HEADER: &str =
     "stage,generation,evaluations,best,mean,median,best_so_far,step,restart,elapsed_s";
 
+/// `impadm train` from the command line: as [`run_train`], and Ctrl-C says how to resume.
+pub fn run_cli(args: &Args) -> Result<()> {
+    INTERACTIVE.store(true, Ordering::SeqCst);
+    run_train(args)
+}
+
+/// Set by [`run_cli`]: the process is `impadm train` itself (not `reproduce --retrain`), so
+/// Ctrl-C may print the resume command and end it.
+static INTERACTIVE: AtomicBool = AtomicBool::new(false);
+/// The trainer's generation in the last checkpoint written, and whether one exists.
+static CHECKPOINT_GENERATION: AtomicU64 = AtomicU64::new(0);
+static HAS_CHECKPOINT: AtomicBool = AtomicBool::new(false);
+
+/// `path` as one shell word (quoted when it holds anything but `[A-Za-z0-9_./+=:,-]`).
+fn shell_word(path: &Path) -> String {
+    let s = path.display().to_string();
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_./-+=:,".contains(c))
+    {
+        s
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// What Ctrl-C prints (issue 14: it printed nothing): whether there is a checkpoint and the
+/// exact command that continues from it.
+fn interrupt_message(out: &Path, checkpoint: Option<u64>, config: Option<&Path>) -> String {
+    match (checkpoint, config) {
+        (Some(g), _) => format!(
+            "interrupted: the checkpoint in {dir} holds the training up to generation {g} (a generation in progress is lost); continue it with\n  impadm train --resume {dir}",
+            dir = shell_word(out)
+        ),
+        (None, Some(c)) => format!(
+            "interrupted before the first generation finished: nothing to resume; start again with\n  impadm train {} --out {}",
+            shell_word(c),
+            shell_word(out)
+        ),
+        (None, None) => format!(
+            "interrupted before the first generation finished: nothing to resume in {}",
+            shell_word(out)
+        ),
+    }
+}
+
+/// On Ctrl-C (SIGINT) print [`interrupt_message`] and end with status 130. The checkpoint is
+/// always whole (written to a temporary file and renamed), so ending at any point is safe;
+/// `--resume` removes a temporary file left behind.
+fn install_interrupt(out: &Path, config: Option<&Path>, bar: &ProgressBar) {
+    let (out, config, bar) = (
+        out.to_path_buf(),
+        config.map(Path::to_path_buf),
+        bar.clone(),
+    );
+    let handler = move || {
+        bar.abandon();
+        let checkpoint = HAS_CHECKPOINT
+            .load(Ordering::SeqCst)
+            .then(|| CHECKPOINT_GENERATION.load(Ordering::SeqCst));
+        eprintln!(
+            "\n{}",
+            interrupt_message(&out, checkpoint, config.as_deref())
+        );
+        std::process::exit(130);
+    };
+    if let Err(e) = ctrlc::set_handler(handler) {
+        eprintln!("warning: cannot catch Ctrl-C ({e}); a kill still leaves a resumable checkpoint");
+    }
+}
+
 pub fn run_train(args: &Args) -> Result<()> {
     if args.threads == Some(0) {
         bail!("--threads 0: must be at least 1");
@@ -143,7 +215,14 @@ pub fn run_train(args: &Args) -> Result<()> {
         .append(true)
         .open(&log_path)
         .with_context(|| format!("cannot open {}", log_path.display()))?;
-    let bar = progress(args.quiet, &trainer);
+    let bar = progress(args.quiet, &trainer, ProgressDrawTarget::stderr());
+    if log_rows > 0 {
+        CHECKPOINT_GENERATION.store(trainer.generation(), Ordering::SeqCst);
+        HAS_CHECKPOINT.store(true, Ordering::SeqCst);
+    }
+    if INTERACTIVE.load(Ordering::SeqCst) {
+        install_interrupt(&out, args.config.as_deref(), &bar);
+    }
     let mut obs = TrainObserver {
         out: out.clone(),
         config: config.resolved_toml(),
@@ -363,7 +442,10 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
     ))
 }
 
-fn progress(quiet: bool, trainer: &Trainer) -> ProgressBar {
+/// The training's progress line: the generation, the stage's limit, the elapsed time (ticking)
+/// and the best fitness. No ETA and no bar: a training usually stops on stall long before its
+/// generation limit (issue 14: "ETA 11 min" for a run that stopped after 13 s).
+fn progress(quiet: bool, trainer: &Trainer, target: ProgressDrawTarget) -> ProgressBar {
     let len = match &trainer.plan.optimizer {
         OptimizerSettings::Ga(g) => g.max_generations.unwrap_or(0),
         OptimizerSettings::Cmaes(c) => c.max_generations.unwrap_or(0),
@@ -371,16 +453,24 @@ fn progress(quiet: bool, trainer: &Trainer) -> ProgressBar {
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::with_draw_target(Some(len.max(1)), ProgressDrawTarget::stderr())
+        ProgressBar::with_draw_target(Some(len), target)
     };
     bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} gen  {msg}  ETA {eta}",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{spinner} {elapsed_precise} generation {pos}{limit}  {msg}")
+            .expect("a valid template")
+            .with_key(
+                "limit",
+                |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    if let Some(len) = s.len().filter(|l| *l > 0) {
+                        let _ = write!(w, " (stops on stall, at most {len})");
+                    }
+                },
+            ),
     );
     bar.set_position(trainer.generation());
+    if !quiet {
+        bar.enable_steady_tick(Duration::from_millis(500));
+    }
     bar
 }
 
@@ -433,6 +523,8 @@ impl TrainObserver<'_> {
             &self.out.join("checkpoint.json"),
             serde_json::to_string(&cp)?,
         )?;
+        CHECKPOINT_GENERATION.store(trainer.generation(), Ordering::SeqCst);
+        HAS_CHECKPOINT.store(true, Ordering::SeqCst);
         Ok(())
     }
 }
@@ -696,4 +788,59 @@ fn utc_date() -> String {
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + i64::from(m <= 2);
     format!("{y:04}-{m:02}-{d:02}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use impadm::train::optim::{Bounds, GaSettings, Plan};
+
+    /// Issue 14: the ETA counted against the maximum number of generations ("ETA 11 min" for a
+    /// run that stopped on stall after 13 s). The line shows the generation, the limit as a
+    /// limit, and no ETA.
+    #[test]
+    fn the_progress_line_has_no_eta_against_the_generation_limit() {
+        let ga = GaSettings {
+            max_generations: Some(500),
+            ..GaSettings::matlab(3)
+        };
+        let plan = Plan {
+            optimizer: OptimizerSettings::Ga(ga),
+            bounds: Bounds::uniform(3, -1.0, 1.0),
+            refine: None,
+        };
+        let trainer = Trainer::new(plan, 1).unwrap();
+        let cap = crate::capture::Capture::default();
+        let bar = progress(false, &trainer, cap.target());
+        bar.set_position(13);
+        bar.abandon(); // a finished bar is always drawn
+        let text = cap.text();
+        assert!(
+            text.contains("generation 13 (stops on stall, at most 500)"),
+            "{text}"
+        );
+        assert!(!text.contains("ETA") && !text.contains("eta"), "{text}");
+    }
+
+    /// Issue 14: Ctrl-C printed nothing. It names the checkpoint and the exact command.
+    #[test]
+    fn the_interrupt_message_gives_the_resume_command() {
+        let m = interrupt_message(Path::new("results/train/mass"), Some(7), None);
+        assert!(m.contains("generation 7"), "{m}");
+        assert!(
+            m.ends_with("\n  impadm train --resume results/train/mass"),
+            "{m}"
+        );
+        let m = interrupt_message(Path::new("my runs/it's"), Some(1), None);
+        assert!(
+            m.ends_with("impadm train --resume 'my runs/it'\\''s'"),
+            "{m}"
+        );
+        let m = interrupt_message(Path::new("out"), None, Some(Path::new("configs/mass.toml")));
+        assert!(
+            m.contains("nothing to resume")
+                && m.ends_with("impadm train configs/mass.toml --out out"),
+            "{m}"
+        );
+    }
 }
