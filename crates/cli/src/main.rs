@@ -74,7 +74,9 @@ enum Command {
     /// Runs the thesis's experiments (docs/MODEL.md §15) for both plants with the shipped scenario
     /// files and trained weights, and writes one section per thesis figure group: plots, cost
     /// tables, the thesis's stated outcome next to what we measured, and whether each claim holds.
-    /// The page is self-contained (no network), images are referenced relatively.
+    /// The page needs no network; its figures are the SVG files in the report folder, referenced
+    /// relatively, so keep or copy the folder whole. `--traces` also keeps every scenario's
+    /// per-sample trace (gzip-compressed).
     Reproduce(reproduce::Args),
     /// Map the spectral radius ρ of the closed loop over stiffness, duty, period and delay.
     ///

@@ -59,6 +59,66 @@ fn quick_report_is_complete_and_self_contained() {
         !html.contains("http://") && !html.contains("https://") && !html.contains("<script"),
         "the page must not fetch anything"
     );
+    // Issue 14: the data path showed as `…/crates/cli/../..`; Markdown backticks showed
+    // literally; 78 MB of trace CSVs were written by default.
+    let data_row = html.split("<th>data</th><td>").nth(1).unwrap();
+    let data_row = data_row.split("</td>").next().unwrap();
+    assert!(
+        !data_row.contains("/..") && !data_row.contains("/./"),
+        "data path not normalised: {data_row}"
+    );
+    assert!(!html.contains('`'), "a literal backtick in the page");
+    assert!(html.contains("<code>impadm sweep</code>"));
+    let traces = files_named(&out, "trace.csv");
+    assert!(traces.is_empty(), "traces without --traces: {traces:?}");
+}
+
+/// Every file below `dir` whose name starts with `prefix`.
+fn files_named(dir: &Path, prefix: &str) -> Vec<std::path::PathBuf> {
+    let mut found = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            found.extend(files_named(&p, prefix));
+        } else if p
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with(prefix))
+        {
+            found.push(p);
+        }
+    }
+    found
+}
+
+/// `--traces` keeps every scenario's trace, gzip-compressed, with the header and one row per
+/// sample of every run.
+#[test]
+fn traces_are_kept_compressed_on_request() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("report");
+    quick_report(&out, &["--only", "fixed", "--traces"]);
+    let traces = files_named(&out, "trace.csv");
+    assert_eq!(traces.len(), 6, "{traces:?}");
+    for t in &traces {
+        assert!(
+            t.to_string_lossy().ends_with("trace.csv.gz"),
+            "{}",
+            t.display()
+        );
+        let mut text = String::new();
+        std::io::Read::read_to_string(
+            &mut flate2::read::GzDecoder::new(std::fs::File::open(t).unwrap()),
+            &mut text,
+        )
+        .unwrap();
+        let mut lines = text.lines();
+        assert!(
+            lines.next().unwrap().starts_with("run,t,"),
+            "{}",
+            t.display()
+        );
+        assert!(lines.count() > 1000, "{}", t.display());
+    }
 }
 
 /// The "adaptive median J" column of the trained-policy table (over the fresh seeds).

@@ -194,11 +194,20 @@ pub fn run_scenario_with(
         .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
     let dir = ctx.section_dir(section)?.join(&stem);
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let results = run_all(
-        &scenario,
-        Some(&dir.join("trace.csv")),
-        &indicatif::ProgressBar::hidden(),
-    )?;
+    let samples: usize = scenario
+        .runs
+        .iter()
+        .map(|r| match &r.setup {
+            Setup::Mass(s) => s.sim.samples + 1,
+            Setup::Arm(s) => s.sim.samples + 1,
+        })
+        .sum();
+    let bar = ctx.task(&format!("samples of {rel}, run"), samples as u64);
+    let trace = dir.join("trace.csv");
+    let results = run_all(&scenario, ctx.traces.then_some(trace.as_path()), &bar)?;
+    if ctx.traces {
+        super::gzip_in_place(&trace)?;
+    }
     let title = scenario.title.clone().unwrap_or_else(|| stem.clone());
     write_outputs(&dir, &path, &scenario, &results, &title)?;
     let mut figs = vec![FigureRef {
@@ -443,18 +452,22 @@ pub(super) fn sweep_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<std::
     } else {
         ("10:3210:20", "0:1:0.05")
     };
-    crate::sweep::run(&crate::sweep::Args {
-        scenario: ctx.data(&format!("scenarios/sweep_{plant}_steps.toml")),
-        grid: vec![
-            format!("environment.stiffness={ke}"),
-            format!("controller.duty={n}"),
-        ],
-        out: Some(dir.clone()),
-        set: Vec::new(),
-        threads: None,
-        quiet: true,
-        allow_large: false,
-    })?;
+    let bar = ctx.task(&format!("grid points of the sweep of {plant}"), 1);
+    crate::sweep::run_counted(
+        &crate::sweep::Args {
+            scenario: ctx.data(&format!("scenarios/sweep_{plant}_steps.toml")),
+            grid: vec![
+                format!("environment.stiffness={ke}"),
+                format!("controller.duty={n}"),
+            ],
+            out: Some(dir.clone()),
+            set: Vec::new(),
+            threads: None,
+            quiet: true,
+            allow_large: false,
+        },
+        Some(&bar),
+    )?;
     Ok(dir)
 }
 

@@ -84,6 +84,7 @@ impl Study {
 /// hybrid at every duty of [`duties`], on the first run's setup.
 pub fn study(ctx: &Ctx, rel: &str, seeds: &[u64]) -> Result<Study> {
     let path = ctx.data(rel);
+    let bar = ctx.task(&format!("noise seeds of {rel}"), seeds.len() as u64);
     let per_seed: Vec<(Option<f64>, Vec<Option<f64>>)> = seeds
         .par_iter()
         .map(|&seed| {
@@ -101,6 +102,7 @@ pub fn study(ctx: &Ctx, rel: &str, seeds: &[u64]) -> Result<Study> {
                 .into_iter()
                 .map(|n| cost(first, &ControllerSpec::Hybrid(Policy::Fixed(FixedDuty(n)))))
                 .collect::<Result<Vec<_>>>()?;
+            bar.inc(1);
             Ok((a, fixed))
         })
         .collect::<Result<_>>()

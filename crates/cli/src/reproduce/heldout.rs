@@ -103,6 +103,7 @@ pub fn evaluate(
     };
     set.stiffness = stiffness;
     let candidate = load_network(ctx, rel, plant)?;
+    ctx.task(&format!("held-out evaluation of {rel}"), 1);
     HeldOut::new(set, seeds)
         .evaluate(&candidate)
         .map_err(|e| anyhow!("held-out evaluation of {rel}: {e}"))

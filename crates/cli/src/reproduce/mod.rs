@@ -18,10 +18,10 @@ use crate::output::Staging;
 use anyhow::{Context, Result, bail};
 use impadm_scenario::PlantKind;
 use impadm_scenario::weights::WeightsFile;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use report::{Report, Section, Table};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Arguments of `impadm reproduce`.
 #[derive(clap::Args, Debug)]
@@ -49,6 +49,11 @@ pub struct Args {
     /// folder upwards, else the source tree impadm was built from].
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
+    /// Also keep every scenario's per-sample trace, gzip-compressed, as
+    /// `<section>/<scenario>/trace.csv.gz` (about 80 MB uncompressed for the full report, so
+    /// off by default; `impadm simulate` writes any one scenario's `trace.csv`).
+    #[arg(long)]
+    pub traces: bool,
     /// Print nothing but errors (no progress bar).
     #[arg(long, short)]
     pub quiet: bool,
@@ -62,12 +67,28 @@ pub struct Ctx {
     pub root: PathBuf,
     /// Coarse mode.
     pub quick: bool,
+    /// Whether scenario runs keep their trace (`--traces`).
+    pub traces: bool,
+    /// The second progress line: the current section's sub-task (hidden with `--quiet`).
+    pub progress: ProgressBar,
 }
 
 impl Ctx {
     /// A path inside the data folder.
     pub fn data(&self, rel: &str) -> PathBuf {
         self.data.join(rel)
+    }
+
+    /// Starts a sub-task of the current section on the second progress line: `what` (a file,
+    /// a grid) with `len` units of work (samples, grid points, seeds), which the caller counts
+    /// on the returned bar.
+    pub fn task(&self, what: &str, len: u64) -> ProgressBar {
+        let b = &self.progress;
+        b.reset();
+        b.set_length(len.max(1));
+        b.set_prefix(what.to_string());
+        b.set_message("");
+        b.clone()
     }
 
     /// A section's output folder (created).
@@ -82,7 +103,7 @@ fn find_data(explicit: Option<&Path>) -> Result<PathBuf> {
     let ok = |p: &Path| p.join("scenarios").is_dir() && p.join("weights").is_dir();
     if let Some(p) = explicit {
         if ok(p) {
-            return Ok(p.to_path_buf());
+            return Ok(std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()));
         }
         bail!(
             "--data {}: no scenarios/ and weights/ folders there",
@@ -96,9 +117,10 @@ fn find_data(explicit: Option<&Path>) -> Result<PathBuf> {
         }
         dir = d.parent().map(Path::to_path_buf);
     }
+    // Shown in the report: `…/crates/cli/../..` read as the source tree's own path.
     let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     if ok(&built) {
-        return Ok(built);
+        return Ok(std::fs::canonicalize(&built).unwrap_or(built));
     }
     bail!(
         "cannot find the scenarios/ and weights/ folders; run from the impadm source tree or pass --data DIR"
@@ -250,27 +272,22 @@ pub fn run(args: &Args) -> Result<()> {
             "shipped weights: weights/mass (recommended: several noise draws per run, normalised costs, chosen on a validation seed; configs/mass.toml) and weights/arm (for now a copy of the thesis-procedure network weights/arm_table_5_4: the recommended protocol did worse on the arm, docs/TRAINING.md) for the figure-6 scenarios; weights/mass_budget (thesis procedure, one noise draw per run, the best of 5 GA seeds on its training noise: F = 1.325e-5, median seed 1.56e-5) and weights/arm_table_5_4 (thesis procedure, one seed) for comparison in section 3a; weights/mass_specialised_1600 for fig 6.21. Every figure and claim of sections 3–7 is on noise seeds 1001 … 1010, which no training or validation used".to_string(),
         )
     };
+    let (bar, sub) = bars(args.quiet, list.len() as u64, ProgressDrawTarget::stderr());
     let ctx = Ctx {
         data: data.clone(),
         root: staging.dir().to_path_buf(),
         quick: args.quick,
+        traces: args.traces,
+        progress: sub.clone(),
     };
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(list.len() as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}")
-            .expect("a valid template"),
-    );
     let mut sections: Vec<Section> = Vec::new();
-    for (_, name, f) in list {
-        bar.set_message(name);
+    for (_, name, f) in &list {
+        bar.set_message(*name);
         let s = f(&ctx).with_context(|| format!("experiment \"{name}\""))?;
         sections.push(s);
         bar.inc(1);
     }
+    sub.finish_and_clear();
     bar.finish_and_clear();
     let report = Report {
         title: "impadm — reproduction of the adaptive hybrid impedance/admittance thesis".into(),
@@ -321,6 +338,51 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// The report's two progress lines: the sections (with a clock that ticks while a section
+/// runs: issue 14, it sat 43 s at "7/8 stability maps" frozen) and, below, the current
+/// section's sub-task with its own count (see [`Ctx::task`]).
+fn bars(quiet: bool, sections: u64, target: ProgressDrawTarget) -> (ProgressBar, ProgressBar) {
+    if quiet {
+        return (ProgressBar::hidden(), ProgressBar::hidden());
+    }
+    let multi = MultiProgress::with_draw_target(target);
+    let bar = multi.add(
+        ProgressBar::new(sections).with_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} sections  {msg}",
+            )
+            .expect("a valid template"),
+        ),
+    );
+    let sub = multi.add(
+        ProgressBar::new(1).with_style(
+            ProgressStyle::with_template("    {bar:30} {pos}/{len} {prefix} {msg}")
+                .expect("a valid template"),
+        ),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    (bar, sub)
+}
+
+/// Replaces `path` by `path.gz` (gzip, default level) and returns the new path.
+pub fn gzip_in_place(path: &Path) -> Result<PathBuf> {
+    let gz = PathBuf::from(format!("{}.gz", path.display()));
+    let mut input =
+        std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let file =
+        std::fs::File::create(&gz).with_context(|| format!("cannot create {}", gz.display()))?;
+    let mut enc = flate2::write::GzEncoder::new(
+        std::io::BufWriter::new(file),
+        flate2::Compression::default(),
+    );
+    std::io::copy(&mut input, &mut enc)
+        .and_then(|_| enc.finish())
+        .and_then(|mut w| std::io::Write::flush(&mut w))
+        .with_context(|| format!("cannot write {}", gz.display()))?;
+    std::fs::remove_file(path).with_context(|| format!("cannot remove {}", path.display()))?;
+    Ok(gz)
+}
+
 /// A two-column table from pairs.
 pub fn kv_table(caption: &str, rows: &[(&str, String)]) -> Table {
     Table {
@@ -330,5 +392,38 @@ pub fn kv_table(caption: &str, rows: &[(&str, String)]) -> Table {
             .iter()
             .map(|(k, v)| vec![(*k).to_string(), v.clone()])
             .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 14: the bar had one line per section and redrew only between sections. A second
+    /// line shows the section's sub-task with its own count.
+    #[test]
+    fn the_second_line_shows_the_sub_task_and_its_count() {
+        let cap = crate::capture::Capture::default();
+        let (bar, sub) = bars(false, 11, cap.target());
+        let ctx = Ctx {
+            data: PathBuf::new(),
+            root: PathBuf::new(),
+            quick: true,
+            traces: false,
+            progress: sub.clone(),
+        };
+        bar.set_position(10);
+        bar.set_message("stability maps");
+        let task = ctx.task("grid points of the stability map of arm", 1);
+        task.set_length(1168);
+        task.set_position(500);
+        task.abandon(); // finished bars are always drawn
+        bar.abandon();
+        let text = cap.text();
+        assert!(text.contains("10/11 sections  stability maps"), "{text}");
+        assert!(
+            text.contains("500/1168 grid points of the stability map of arm"),
+            "{text}"
+        );
     }
 }

@@ -1,4 +1,5 @@
-//! The report's content model and its rendering as one self-contained HTML page.
+//! The report's content model and its rendering as one HTML page that needs no network: the
+//! figures are SVG files beside it, referenced by relative path, so the folder is kept whole.
 
 use std::fmt::Write as _;
 
@@ -85,6 +86,30 @@ pub fn esc(s: &str) -> String {
     o
 }
 
+/// Escapes text for HTML and renders the one piece of Markdown the sections' text uses:
+/// `` `code` `` spans (issue 14: the backticks showed literally). An unpaired backtick stays.
+pub fn rich(s: &str) -> String {
+    let parts: Vec<&str> = s.split('`').collect();
+    // An even number of parts means an odd number of backticks: the last one is unpaired.
+    let paired = if parts.len().is_multiple_of(2) {
+        parts.len() - 2
+    } else {
+        parts.len() - 1
+    };
+    let mut o = String::with_capacity(s.len() + 16);
+    for (i, part) in parts.iter().enumerate() {
+        if i % 2 == 1 && i <= paired {
+            let _ = write!(o, "<code>{}</code>", esc(part));
+        } else {
+            if i > paired {
+                o.push('`');
+            }
+            o.push_str(&esc(part));
+        }
+    }
+    o
+}
+
 const CSS: &str = "
 body{font-family:-apple-system,'Segoe UI',DejaVu Sans,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#1d1d1f;line-height:1.45}
 h1{font-size:1.8em;margin-bottom:.2em}h2{margin-top:2.2em;border-bottom:2px solid #ddd;padding-bottom:.2em}
@@ -97,7 +122,7 @@ figure{margin:1em 0 1.8em}figure img{max-width:100%;border:1px solid #e3e3e3}
 figcaption{color:#444;font-size:.92em}
 .holds{color:#0a7a2f;font-weight:700}.fails{color:#b3261e;font-weight:700}
 .summary{background:#f7f9fc;border:1px solid #d8e0ee;padding:.6em 1em;border-radius:6px}
-nav ol{columns:2}code{background:#f3f3f3;padding:0 .2em}
+nav ul{columns:2;list-style:none;padding-left:0}code{background:#f3f3f3;padding:0 .2em}
 ";
 
 fn is_number(s: &str) -> bool {
@@ -110,18 +135,18 @@ fn is_number(s: &str) -> bool {
 fn table_html(out: &mut String, t: &Table) {
     out.push_str("<table>");
     if !t.caption.is_empty() {
-        let _ = write!(out, "<caption>{}</caption>", esc(&t.caption));
+        let _ = write!(out, "<caption>{}</caption>", rich(&t.caption));
     }
     out.push_str("<tr>");
     for h in &t.header {
-        let _ = write!(out, "<th>{}</th>", esc(h));
+        let _ = write!(out, "<th>{}</th>", rich(h));
     }
     out.push_str("</tr>");
     for r in &t.rows {
         out.push_str("<tr>");
         for c in r {
             let class = if is_number(c) { " class=\"num\"" } else { "" };
-            let _ = write!(out, "<td{class}>{}</td>", esc(c));
+            let _ = write!(out, "<td{class}>{}</td>", rich(c));
         }
         out.push_str("</tr>");
     }
@@ -130,11 +155,13 @@ fn table_html(out: &mut String, t: &Table) {
 
 fn paragraphs(out: &mut String, text: &str) {
     for p in text.split("\n\n").map(str::trim).filter(|p| !p.is_empty()) {
-        let _ = writeln!(out, "<p>{}</p>", esc(p));
+        let _ = writeln!(out, "<p>{}</p>", rich(p));
     }
 }
 
 /// Renders the report as HTML (no scripts, no external resources; images by relative path).
+/// The section titles carry their own numbers ("1.", "2a."), so the contents are an unnumbered
+/// list (issue 14: "1. 1. Fixed duty cycles").
 pub fn render(r: &Report) -> String {
     let mut o = String::new();
     let _ = write!(
@@ -167,16 +194,16 @@ pub fn render(r: &Report) -> String {
                 "<li><a href=\"#{}\">{}</a>: {}</li>",
                 esc(&s.id),
                 esc(&s.title),
-                esc(&c.statement)
+                rich(&c.statement)
             );
         }
         o.push_str("</ul>\n");
     }
     o.push_str("<table>");
     for (k, v) in &r.provenance {
-        let _ = write!(o, "<tr><th>{}</th><td>{}</td></tr>", esc(k), esc(v));
+        let _ = write!(o, "<tr><th>{}</th><td>{}</td></tr>", esc(k), rich(v));
     }
-    o.push_str("</table>\n<nav><h3>Contents</h3><ol>");
+    o.push_str("</table>\n<nav><h3>Contents</h3><ul>");
     for s in &r.sections {
         let _ = write!(
             o,
@@ -185,7 +212,7 @@ pub fn render(r: &Report) -> String {
             esc(&s.title)
         );
     }
-    o.push_str("<li><a href=\"#parameters\">Parameters</a></li></ol></nav>\n");
+    o.push_str("<li><a href=\"#parameters\">Parameters</a></li></ul></nav>\n");
     for s in &r.sections {
         let _ = writeln!(
             o,
@@ -197,7 +224,7 @@ pub fn render(r: &Report) -> String {
             let _ = writeln!(
                 o,
                 "<p class=\"sub\">Thesis: {}</p>",
-                esc(&s.figures_of_thesis)
+                rich(&s.figures_of_thesis)
             );
         }
         paragraphs(&mut o, &s.text);
@@ -215,9 +242,9 @@ pub fn render(r: &Report) -> String {
                 let _ = write!(
                     o,
                     "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"{class}\">{verdict}</td></tr>",
-                    esc(&c.statement),
-                    esc(&c.thesis),
-                    esc(&c.measured)
+                    rich(&c.statement),
+                    rich(&c.thesis),
+                    rich(&c.measured)
                 );
             }
             o.push_str("</table>\n");
@@ -227,8 +254,8 @@ pub fn render(r: &Report) -> String {
                 o,
                 "<figure><img src=\"{}\" alt=\"{}\" loading=\"lazy\"><figcaption>{} (<a href=\"{}\">PNG</a>, <a href=\"{}\">SVG</a>)</figcaption></figure>",
                 esc(&f.svg),
-                esc(&f.caption),
-                esc(&f.caption),
+                esc(&f.caption.replace('`', "")),
+                rich(&f.caption),
                 esc(&f.png),
                 esc(&f.svg)
             );
@@ -283,6 +310,49 @@ mod tests {
                 && !h.contains("http://")
                 && !h.contains("https://")
                 && !h.contains("<script")
+        );
+    }
+
+    /// Issue 14: the sections' text showed literal Markdown backticks (sections 2, 3, 8), and
+    /// the contents numbered titles that carry their own numbers ("1. 1. Fixed duty cycles").
+    #[test]
+    fn code_spans_render_and_titles_are_numbered_once() {
+        assert_eq!(
+            rich("`impadm sweep` runs a < b"),
+            "<code>impadm sweep</code> runs a &lt; b"
+        );
+        assert_eq!(rich("a `b` c `d"), "a <code>b</code> c `d");
+        let r = Report {
+            sections: vec![Section {
+                id: "fixed".into(),
+                title: "1. Fixed duty cycles".into(),
+                text: "`impadm stability` computes ρ.\n\nSee `maps/*_optimal.csv`.".into(),
+                claims: vec![Claim {
+                    statement: "with `n = 1`".into(),
+                    thesis: "t".into(),
+                    measured: "`J` = 1".into(),
+                    holds: true,
+                }],
+                tables: vec![Table {
+                    caption: "costs of `fig2`".into(),
+                    header: vec!["`n`".into()],
+                    rows: vec![vec!["`x`".into()]],
+                }],
+                ..Section::default()
+            }],
+            ..Report::default()
+        };
+        let h = render(&r);
+        assert!(!h.contains('`'), "a literal backtick: {h}");
+        assert!(h.contains("<code>impadm stability</code>"));
+        assert!(
+            !h.contains("<ol"),
+            "the contents are numbered by the list and the titles"
+        );
+        assert_eq!(
+            h.matches("1. Fixed duty cycles").count(),
+            2,
+            "contents and heading"
         );
     }
 }

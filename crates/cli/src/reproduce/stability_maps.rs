@@ -31,13 +31,17 @@ pub fn stability_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<serde_js
     } else {
         ctx.data(&format!("configs/stability_{plant}.toml"))
     };
-    crate::stability::run(&crate::stability::Args {
-        config,
-        out: Some(dir.clone()),
-        threads: None,
-        quiet: true,
-        allow_large: false,
-    })?;
+    let bar = ctx.task(&format!("grid points of the stability map of {plant}"), 1);
+    crate::stability::run_counted(
+        &crate::stability::Args {
+            config,
+            out: Some(dir.clone()),
+            threads: None,
+            quiet: true,
+            allow_large: false,
+        },
+        Some(&bar),
+    )?;
     Ok(serde_json::from_str(&std::fs::read_to_string(
         dir.join("summary.json"),
     )?)?)
