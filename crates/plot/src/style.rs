@@ -30,14 +30,18 @@ pub(crate) const PALETTE: [RGBColor; 12] = [
     RGBColor(188, 189, 34),
 ];
 
-/// A tick label that stays short over any range: plain for ordinary magnitudes, scientific for
-/// very small or large ones.
+/// A tick label that stays short over any range: plain for ordinary magnitudes, whole numbers
+/// in groups of three digits up to millions ("25 000", not "2.5e4": issue 14), scientific for
+/// very small or larger ones.
 pub(crate) fn tick(v: f64, span: f64) -> String {
     // Zero, and rounding residue next to it (a tick at 2e-19 on a 1e-3 span), print as 0.
     if v == 0.0 || v.abs() < 1e-9 * span.abs() {
         return "0".into();
     }
     let mag = v.abs().max(span.abs());
+    if (1e4..1e7).contains(&mag) && span.abs() >= 10.0 {
+        return grouped(v.round());
+    }
     if !(1e-2..1e4).contains(&mag) {
         let s = format!("{v:.1e}");
         return s.replace("e-0", "e-");
@@ -48,4 +52,36 @@ pub(crate) fn tick(v: f64, span: f64) -> String {
         (1.0 - span.log10().floor()).clamp(0.0, 4.0) as usize
     };
     format!("{v:.decimals$}")
+}
+
+/// A whole number with its digits in groups of three, separated by spaces ("-25 000").
+fn grouped(v: f64) -> String {
+    let digits = format!("{:.0}", v.abs());
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    if v < 0.0 { format!("-{out}") } else { out }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    /// Issue 14: stiffness axes read "2.5e4" and "1.0e4"; they read as whole numbers.
+    #[test]
+    fn large_ticks_are_grouped_whole_numbers() {
+        assert_eq!(tick(25_000.0, 30_000.0), "25 000");
+        assert_eq!(tick(10_000.0, 9_500.0), "10 000");
+        assert_eq!(tick(1_000.0, 12_000.0), "1 000");
+        assert_eq!(tick(500.0, 12_000.0), "500");
+        assert_eq!(tick(-1_250_000.0, 2e6), "-1 250 000");
+        assert_eq!(tick(3200.0, 3200.0), "3200");
+        assert_eq!(tick(0.5, 1.0), "0.5");
+        assert_eq!(tick(5e-4, 1e-3), "5.0e-4");
+        assert_eq!(tick(2e8, 1e9), "2.0e8");
+    }
 }
