@@ -236,7 +236,10 @@ pub fn write_outputs(
         "summary.json",
         serde_json::to_string_pretty(&summary)? + "\n",
     )?;
-    let fig = error_figure(title, results);
+    let mut fig = error_figure(title, results);
+    if let Some(panel) = stiffness_panel(scenario, results) {
+        fig.panels.push(panel);
+    }
     save_figure(&fig, &dir.join("error.png"), &dir.join("error.svg"))?;
     if scenario
         .runs
@@ -449,6 +452,36 @@ pub fn error_figure(title: &str, results: &[RunResult]) -> Figure {
         panels,
         size: None,
     }
+}
+
+/// The environment's stiffness `k_e(t)` over the first run's samples, when it varies (issue 14:
+/// the time-varying figures 6.10–6.15 did not show it); one curve per distinct profile.
+pub fn stiffness_panel(scenario: &Scenario, results: &[RunResult]) -> Option<Panel> {
+    let t = results.first()?.trace.column("t");
+    let mut panel = Panel {
+        y_label: "k_e (N/m)".into(),
+        ..Panel::default()
+    };
+    let mut seen: Vec<&impadm::profile::Stiffness> = Vec::new();
+    for run in &scenario.runs {
+        let k = match &run.setup {
+            Setup::Mass(s) => &s.stiffness,
+            Setup::Arm(s) => &s.stiffness,
+        };
+        if k.constant().is_some() || seen.contains(&k) {
+            continue;
+        }
+        seen.push(k);
+        let label = if seen.len() == 1 {
+            "k_e(t)".to_string()
+        } else {
+            format!("k_e(t) of {}", run.name)
+        };
+        let mut series = Series::new(label, t.clone(), t.iter().map(|&t| k.at(t)).collect());
+        series.color = Some([6, 8, 9, 10][(seen.len() - 1).min(3)]); // black first
+        panel.series.push(series);
+    }
+    (!panel.series.is_empty()).then_some(panel)
 }
 
 /// The arm's joint angles in degrees (thesis fig 6.9).
