@@ -50,7 +50,7 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     pub data: Option<PathBuf>,
     /// Also keep every scenario's per-sample trace, gzip-compressed, as
-    /// `<section>/<scenario>/trace.csv.gz` (about 80 MB uncompressed for the full report, so
+    /// `<section>/<scenario>/trace.csv.gz` (for the full report 98 MB of CSV, 36 MB compressed, so
     /// off by default; `impadm simulate` writes any one scenario's `trace.csv`).
     #[arg(long)]
     pub traces: bool,
