@@ -100,6 +100,23 @@ fn draw<DB: DrawingBackend>(
     top.titled(&figure.title, ("sans-serif", 22))
         .map_err(|e| fail(e.to_string()))?;
     let x_range = x_range(figure);
+    // One legend per figure, in a column right of the panels, outside the data (issue 14: a
+    // semi-transparent legend inside every panel hid peaks and repeated itself).
+    let entries = legend_entries(figure);
+    let body = if entries.is_empty() {
+        body
+    } else {
+        let (w, _) = body.dim_in_pixel();
+        let longest = entries
+            .iter()
+            .map(|e| e.0.chars().count())
+            .max()
+            .unwrap_or(0);
+        let width = (46 + 8 * longest as u32).clamp(150, w / 3);
+        let (plots, legend) = body.split_horizontally(w - width);
+        draw_legend(&legend, &entries).map_err(fail)?;
+        plots
+    };
     let areas = body.split_evenly((figure.panels.len(), 1));
     for (i, (panel, area)) in figure.panels.iter().zip(areas.iter()).enumerate() {
         let last = i + 1 == figure.panels.len();
@@ -110,6 +127,54 @@ fn draw<DB: DrawingBackend>(
             if last { &figure.x_label } else { "" },
         )
         .map_err(fail)?;
+    }
+    Ok(())
+}
+
+/// A legend entry: label, palette index, dashed.
+type Entry = (String, usize, bool);
+
+/// The figure's distinct labelled curves, in order of first appearance (a run drawn in several
+/// panels is listed once).
+fn legend_entries(figure: &Figure) -> Vec<Entry> {
+    let mut entries: Vec<Entry> = Vec::new();
+    for panel in &figure.panels {
+        for (i, s) in panel.series.iter().enumerate() {
+            let e = (s.name.clone(), s.color.unwrap_or(i), s.dashed);
+            if !s.name.is_empty() && !entries.contains(&e) {
+                entries.push(e);
+            }
+        }
+    }
+    entries
+}
+
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[Entry],
+) -> Result<(), String> {
+    let font = ("sans-serif", 14).into_font();
+    for (k, (name, color, dashed)) in entries.iter().enumerate() {
+        let color = PALETTE[color % PALETTE.len()];
+        let y = 24 + 22 * k as i32;
+        let segments: Vec<(i32, i32)> = if *dashed {
+            vec![(6, 13), (17, 24)]
+        } else {
+            vec![(6, 28)]
+        };
+        for (a, b) in segments {
+            area.draw(&PathElement::new(
+                vec![(a, y), (b, y)],
+                color.stroke_width(3),
+            ))
+            .map_err(|e| e.to_string())?;
+        }
+        area.draw(&Text::new(
+            name.clone(),
+            (36, y - 8),
+            font.clone().color(&BLACK),
+        ))
+        .map_err(|e| e.to_string())?;
     }
     Ok(())
 }
@@ -182,28 +247,15 @@ fn draw_panel<DB: DrawingBackend>(
                 .collect();
         let pts = decimate(pts, 1200);
         let style = color.stroke_width(2);
-        let anno = if s.dashed {
+        if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                .map_err(|e| e.to_string())?
+                .map_err(|e| e.to_string())?;
         } else {
             chart
                 .draw_series(LineSeries::new(pts, style))
-                .map_err(|e| e.to_string())?
-        };
-        anno.label(s.name.as_str()).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))
-        });
-    }
-    if panel.series.iter().any(|s| !s.name.is_empty()) {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(("sans-serif", 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()
-            .map_err(|e| e.to_string())?;
+                .map_err(|e| e.to_string())?;
+        }
     }
     Ok(())
 }
@@ -302,6 +354,68 @@ mod tests {
             &text[..200.min(text.len())]
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Issue 14: every panel drew its own legend inside the data. One legend per figure, right
+    /// of the panels, lists each labelled curve once.
+    #[test]
+    fn one_legend_per_figure_outside_the_panels() {
+        let t: Vec<f64> = (0..100).map(f64::from).collect();
+        let run = |name: &str, c: usize| {
+            let mut s = Series::new(name, t.clone(), t.clone());
+            s.color = Some(c);
+            s
+        };
+        let panel = |series| Panel {
+            y_label: "y".into(),
+            series,
+            y_range: None,
+        };
+        let fig = Figure {
+            title: "t".into(),
+            x_label: "t (s)".into(),
+            panels: vec![
+                panel(vec![run("impedance", 0), run("admittance", 1)]),
+                panel(vec![run("impedance", 0), run("admittance", 1)]),
+            ],
+            size: None,
+        };
+        let dir = std::env::temp_dir().join(format!("impadm-legend-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (png, svg) = (dir.join("l.png"), dir.join("l.svg"));
+        save_figure(&fig, &png, &svg).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        // Each label is drawn once, and right of every data line.
+        assert_eq!(text.matches(">\nimpedance\n<").count(), 1, "{text}");
+        let label_x: f64 = text
+            .split(">\nimpedance\n<")
+            .next()
+            .and_then(|head| head.rsplit("<text x=\"").next())
+            .and_then(|t| t.split('"').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        let max_line_x = text
+            .split("<polyline")
+            .skip(1)
+            .flat_map(|p| {
+                let pts = p
+                    .split("points=\"")
+                    .nth(1)
+                    .unwrap()
+                    .split('"')
+                    .next()
+                    .unwrap();
+                pts.split(' ')
+                    .filter_map(|xy| xy.split(',').next()?.parse::<f64>().ok())
+                    .collect::<Vec<_>>()
+            })
+            .fold(0.0f64, f64::max);
+        assert!(
+            label_x > max_line_x,
+            "legend at x = {label_x}, data up to {max_line_x}"
+        );
     }
 
     #[test]
