@@ -31,15 +31,16 @@ pub(crate) const PALETTE: [RGBColor; 12] = [
 ];
 
 /// A tick label that stays short over any range: plain for ordinary magnitudes, whole numbers
-/// in groups of three digits up to millions ("25 000", not "2.5e4": issue 14), scientific for
-/// very small or larger ones.
+/// in groups of three digits from a thousand to millions ("25 000", not "2.5e4": issue 14),
+/// scientific for very small or larger ones.
 pub(crate) fn tick(v: f64, span: f64) -> String {
     // Zero, and rounding residue next to it (a tick at 2e-19 on a 1e-3 span), print as 0.
     if v == 0.0 || v.abs() < 1e-9 * span.abs() {
         return "0".into();
     }
     let mag = v.abs().max(span.abs());
-    if (1e4..1e7).contains(&mag) && span.abs() >= 10.0 {
+    // From a thousand up, so one axis does not mix "9000" and "10 000".
+    if (1e3..1e7).contains(&mag) && span.abs() >= 10.0 {
         return grouped(v.round());
     }
     if !(1e-2..1e4).contains(&mag) {
@@ -79,7 +80,9 @@ mod tests {
         assert_eq!(tick(1_000.0, 12_000.0), "1 000");
         assert_eq!(tick(500.0, 12_000.0), "500");
         assert_eq!(tick(-1_250_000.0, 2e6), "-1 250 000");
-        assert_eq!(tick(3200.0, 3200.0), "3200");
+        assert_eq!(tick(3200.0, 3200.0), "3 200");
+        assert_eq!(tick(9000.0, 9500.0), "9 000", "as its neighbour 10 000");
+        assert_eq!(tick(1.5, 2.0), "1.5");
         assert_eq!(tick(0.5, 1.0), "0.5");
         assert_eq!(tick(5e-4, 1e-3), "5.0e-4");
         assert_eq!(tick(2e8, 1e9), "2.0e8");
