@@ -194,6 +194,9 @@ fn time_left(pos: u64, len: u64, elapsed_s: f64) -> Option<f64> {
 
 /// `"45 s"`, `"3 min 20 s"`.
 fn duration_text(s: f64) -> String {
+    if s < 0.5 {
+        return "under 1 s".into();
+    }
     let s = s.round() as u64;
     if s < 60 {
         format!("{s} s")
@@ -651,6 +654,7 @@ mod tests {
         assert_eq!(time_left(10, 4000, 5.0), None, "too early to tell");
         assert_eq!(time_left(4000, 4000, 45.0), None);
         assert_eq!(duration_text(48.4), "48 s");
+        assert_eq!(duration_text(0.3), "under 1 s");
         assert_eq!(duration_text(200.0), "3 min 20 s");
         let cap = crate::capture::Capture::default();
         let bar = ProgressBar::with_draw_target(Some(4000), cap.target()).with_style(bar_style());
