@@ -31,6 +31,10 @@ const HOLD: &[&str] = &[
     "1-DOF: the reset enlarges the stable range of n = 1",
     "The reference settles at the desired impedance's equilibrium",
     "Without uncertainty, delay and uncompensated friction, impedance control",
+    // Section 3b (estimation).
+    "1-DOF: the estimate tracks a jump of k_e",
+    "arm: with the supervisor no run diverges",
+    "arm: the estimate tracks a jump of k_e",
 ];
 
 /// Claims the report states and that do not hold here: the findings of docs/CLAIMS.md.
@@ -62,6 +66,16 @@ const FINDINGS: &[&str] = &[
     "arm: at 10 N/m the reset makes n = 1 better than pure admittance",
     "arm: the reset makes n = 1 better behaved than pure admittance in stiff",
     "arm: the reset enlarges the stable range of n = 1",
+    // Section 3b (estimation): targets of this project that the estimated map misses.
+    "1-DOF: the estimate is within 10 % of k_e within 100 ms",
+    "1-DOF: the estimated map's median J is within 1.15×",
+    "1-DOF: with the supervisor no run diverges",
+    "1-DOF: the estimated map meets the out-of-sample target",
+    "1-DOF: on every time-varying profile the estimated map",
+    "arm: the estimate is within 10 % of k_e within 100 ms",
+    "arm: the estimated map's median J is within 1.15×",
+    "arm: the estimated map meets the out-of-sample target",
+    "arm: on every time-varying profile the estimated map",
 ];
 
 #[test]
@@ -74,7 +88,7 @@ fn claims_of_the_full_run_hold_and_findings_are_stated() {
             "reproduce",
             "-q",
             "--only",
-            "fixed,reference,full_duty,trained,heldout,varying,robustness,specialised,profiles",
+            "fixed,reference,full_duty,trained,heldout,estimation,varying,robustness,specialised,profiles",
             "--out",
         ])
         .arg(&out)
