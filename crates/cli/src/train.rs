@@ -435,6 +435,12 @@ fn resume(dir: &Path, args: &Args) -> Result<Start> {
             );
         }
     }
+    if let Err(e) = cp.trainer.check_state() {
+        bail!(
+            "{} is inconsistent ({e}); delete the folder's checkpoint.json to start over",
+            path.display()
+        );
+    }
     if cp.trainer.plan != stored.config().plan || cp.trainer.seed != seed {
         bail!(
             "{} is inconsistent: its state was not made by its configuration",

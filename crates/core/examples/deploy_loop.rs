@@ -8,9 +8,13 @@
 //! Run: `cargo run --release -p impadm --example deploy_loop`
 
 use impadm::control::Controller;
+use impadm::estimate::{Axis, EstimatorParams, StiffnessEstimator};
 use impadm::mass::{MassIo, MassKinematics, MassPlant, MassSetup};
 use impadm::plant::{Command, Input, IoCommand, Plant};
-use impadm::policy::FixedDuty;
+use impadm::policy::{
+    DutyMap, EstimatedMapParams, EstimatedMapPolicy, Policy, Supervised, Supervisor,
+    SupervisorParams,
+};
 use impadm::profile::{CommandProfile, Ref1};
 use std::time::{Duration, Instant};
 
@@ -63,11 +67,24 @@ fn main() {
         h: setup.sim.timing.plant_step(),
         substeps: setup.sim.timing.substeps,
     };
-    let mut controller = impadm::control::Hybrid::new(
-        setup.laws(),
-        FixedDuty(0.6),
-        setup.sim.timing.period_samples,
-    );
+    // The duty policy: the optimal-n map read at an online stiffness estimate, under the
+    // oscillation supervisor (MODEL §12a). The map is a coarse reading of
+    // maps/mass_optimal_wide.csv; `FixedDuty(0.6)` or a trained network drop in the same way.
+    let map = DutyMap::new(
+        vec![10.0, 1000.0, 2000.0, 3000.0, 5000.0, 10_000.0],
+        vec![0.95, 0.75, 0.55, 0.4, 0.25, 0.05],
+    )
+    .expect("a valid map");
+    let estimator = StiffnessEstimator::new(EstimatorParams::NOMINAL).expect("valid settings");
+    let estimated =
+        EstimatedMapPolicy::new(map, estimator, Axis::MASS, EstimatedMapParams::DEFAULT)
+            .expect("valid settings");
+    let policy = Policy::Supervised(Box::new(Supervised {
+        inner: Policy::Estimated(estimated),
+        supervisor: Supervisor::new(SupervisorParams::DEFAULT, Axis::MASS).expect("valid"),
+    }));
+    let mut controller =
+        impadm::control::Hybrid::new(setup.laws(), policy, setup.sim.timing.period_samples);
     let trajectory = CommandProfile::step(0.5);
     let period = Duration::from_millis(1);
     let start = Instant::now();
@@ -105,4 +122,12 @@ fn main() {
         "final x = {:.5} m for x_0 = {} m; worst controller update {:?}",
         last.0, last.1.pos, worst
     );
+    if let Some(e) = controller.policy().estimate() {
+        println!(
+            "stiffness estimate {:.0} ± {:.0} N/m (true 1300 N/m); duty {:.2}",
+            e.stiffness,
+            e.stiffness_std,
+            controller.duty()
+        );
+    }
 }

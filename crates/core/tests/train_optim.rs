@@ -283,3 +283,41 @@ fn the_two_stage_schedule_narrows_around_the_first_best_and_keeps_it() {
     );
     assert!(t.best().unwrap().1 <= first.fitness);
 }
+
+#[test]
+fn a_resumed_state_that_contradicts_its_plan_is_refused() {
+    let dim = 3;
+    let obj = FnObjective { dim, f: sphere };
+    let bounds = Bounds {
+        lower: vec![Some(-5.0); dim],
+        upper: vec![Some(5.0); dim],
+        init: Bounds::INIT,
+    };
+    let mut t = Trainer::new(ga_plan(dim, 20, bounds), 1).unwrap();
+    t.step(&obj);
+    t.step(&obj);
+    t.check_state().unwrap();
+    let json = serde_json::to_string(&t).unwrap();
+    let back: Trainer = serde_json::from_str(&json).unwrap();
+    back.check_state().unwrap();
+    // An elite count above the population (it made `breed` overflow), a short individual, a
+    // missing score: each refused with what is wrong.
+    let mut bad = back.clone();
+    let impadm::train::optim::Stage::Ga(g) = &mut bad.current else {
+        panic!("a GA stage")
+    };
+    g.settings.elite_count = Some(50);
+    assert!(bad.check_state().unwrap_err().contains("settings"));
+    let mut bad = back.clone();
+    let impadm::train::optim::Stage::Ga(g) = &mut bad.current else {
+        panic!()
+    };
+    g.population[3].pop();
+    assert!(bad.check_state().unwrap_err().contains("individual"));
+    let mut bad = back;
+    let impadm::train::optim::Stage::Ga(g) = &mut bad.current else {
+        panic!()
+    };
+    g.scores.pop();
+    assert!(bad.check_state().unwrap_err().contains("scores"));
+}

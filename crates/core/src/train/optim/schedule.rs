@@ -197,6 +197,92 @@ impl Trainer {
         })
     }
 
+    /// Checks a trainer read back from a checkpoint against its plan: the running stage's
+    /// optimiser and settings are the plan's for that stage, and every vector has the plan's
+    /// dimension and the population's size. A state that passes cannot make the optimiser
+    /// index out of range or overflow (a checksum guards against accidents, not against a
+    /// state edited together with its checksum).
+    pub fn check_state(&self) -> Result<(), String> {
+        let n = self.plan.bounds.lower.len();
+        let want = match (self.done.len(), &self.plan.refine) {
+            (0, _) => &self.plan.optimizer,
+            (1, Some(r)) => &r.optimizer,
+            (k, _) => return Err(format!("{k} finished stages: the plan has fewer")),
+        };
+        let dims = |what: &str, v: &[f64]| {
+            if v.len() == n && v.iter().all(|x| x.is_finite()) {
+                Ok(())
+            } else {
+                Err(format!("{what}: {} values (finite expected: {n})", v.len()))
+            }
+        };
+        let check_bounds = |b: &Bounds| {
+            if b.lower.len() == n && b.upper.len() == n {
+                Ok(())
+            } else {
+                Err(format!(
+                    "bounds: {} and {} values, {n} expected",
+                    b.lower.len(),
+                    b.upper.len()
+                ))
+            }
+        };
+        match (&self.current, want) {
+            (Stage::Ga(g), OptimizerSettings::Ga(s)) => {
+                if &g.settings != s {
+                    return Err("the GA's settings differ from the plan's".into());
+                }
+                check_bounds(&g.bounds)?;
+                if !(g.population.is_empty() || g.population.len() == s.population) {
+                    return Err(format!(
+                        "population of {} individuals, {} expected",
+                        g.population.len(),
+                        s.population
+                    ));
+                }
+                if g.scores.len() != g.population.len() {
+                    return Err(format!(
+                        "{} scores for {} individuals",
+                        g.scores.len(),
+                        g.population.len()
+                    ));
+                }
+                for x in g.population.iter().chain(&g.initial) {
+                    dims("an individual", x)?;
+                }
+                if !(g.step_size.is_finite() && g.step_size > 0.0) {
+                    return Err(format!("step_size = {}", g.step_size));
+                }
+            }
+            (Stage::Cmaes(c), OptimizerSettings::Cmaes(s)) => {
+                if &c.settings != s {
+                    return Err("the CMA-ES settings differ from the plan's".into());
+                }
+                check_bounds(&c.bounds)?;
+                if c.started {
+                    dims("the mean", &c.mean)?;
+                    dims("the evolution path p_c", &c.pc)?;
+                    dims("the evolution path p_σ", &c.ps)?;
+                    if c.cov.len() != n * n || !c.cov.iter().all(|x| x.is_finite()) {
+                        return Err(format!(
+                            "covariance of {} values, {} expected",
+                            c.cov.len(),
+                            n * n
+                        ));
+                    }
+                    if !(c.sigma.is_finite() && c.sigma > 0.0) {
+                        return Err(format!("sigma = {}", c.sigma));
+                    }
+                }
+                if let Some(m) = &c.initial_mean {
+                    dims("the initial mean", m)?;
+                }
+            }
+            _ => return Err("the running stage's optimiser is not the plan's".into()),
+        }
+        Ok(())
+    }
+
     /// The running stage's index.
     pub fn stage(&self) -> u32 {
         self.done.len() as u32
