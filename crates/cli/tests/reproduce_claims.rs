@@ -76,6 +76,8 @@ const FINDINGS: &[&str] = &[
     "arm: the estimated map's median J is within 1.15×",
     "arm: the estimated map meets the out-of-sample target",
     "arm: on every time-varying profile the estimated map",
+    "1-DOF: admittance under the supervisor converges in every run",
+    "arm: admittance under the supervisor converges in every run",
 ];
 
 #[test]

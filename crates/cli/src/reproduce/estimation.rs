@@ -21,18 +21,20 @@ use impadm_scenario::{Run, Setup};
 use rayon::prelude::*;
 
 /// The runs of `scenarios/estimate_<plant>.toml`, in file order.
-const POLICIES: [&str; 6] = [
+const POLICIES: [&str; 7] = [
     "impedance",
     "admittance",
     "map (knows k_e)",
     "network",
     "estimated map",
     "estimated map + supervisor",
+    "admittance + supervisor",
 ];
 const ORACLE: usize = 2;
 const NETWORK: usize = 3;
 const ESTIMATED: usize = 4;
 const SUPERVISED: usize = 5;
+const ADMITTANCE_SUPERVISED: usize = 6;
 /// The estimate must stay in its band this long after contact or a change (s): until the next
 /// command step of the profiles.
 const SETTLE_WINDOW: f64 = 0.5;
@@ -106,12 +108,8 @@ fn run_one(run: &Run, spec: &ControllerSpec, record: bool) -> Result<Result1> {
 struct Case {
     /// `policy[p][run]` for [`POLICIES`].
     policy: Vec<Vec<Option<f64>>>,
-    /// Labels of the supervised runs.
-    supervised_labels: Vec<RunLabel>,
-    /// Labels of the unsupervised estimated runs.
-    estimated_labels: Vec<RunLabel>,
-    /// Labels of the map runs that know `k_e`.
-    oracle_labels: Vec<RunLabel>,
+    /// `labels[p][run]` for [`POLICIES`].
+    labels: Vec<Vec<RunLabel>>,
     /// `fixed[d][run]` for [`duties`].
     fixed: Vec<Vec<Option<f64>>>,
     /// Per estimated run: the time after which `k̂` stays within 10 % of `k_e(t)` (s, measured
@@ -216,7 +214,7 @@ fn case(
         .iter()
         .flat_map(|&s| commands.iter().map(move |c| (s, c)))
         .collect();
-    type Out = (Vec<Option<f64>>, [RunLabel; 3], Vec<Option<f64>>, f64);
+    type Out = (Vec<Option<f64>>, Vec<RunLabel>, Vec<Option<f64>>, f64);
     let per: Vec<Out> =
         jobs.par_iter()
             .map(|&(seed, command)| -> Result<Out> {
@@ -225,7 +223,7 @@ fn case(
                 all.push(command.clone());
                 let sc = load_scenario(&path, &all)?;
                 let mut costs = Vec::new();
-                let mut labels = [RunLabel::Converged; 3];
+                let mut labels = Vec::new();
                 let mut settle = f64::NAN;
                 for (i, want) in POLICIES.iter().enumerate() {
                     let run =
@@ -239,11 +237,8 @@ fn case(
                             Setup::Arm(s) => s.stiffness().clone(),
                         };
                         settle = settle_time(&r.log, |t| stiff.at(t), since, SETTLE_WINDOW);
-                        labels[0] = r.label;
                     }
-                    if i == SUPERVISED {
-                        labels[1] = r.label;
-                    }
+                    labels.push(r.label);
                     costs.push(r.cost);
                 }
                 let first = &sc.runs[0];
@@ -266,9 +261,9 @@ fn case(
         policy: (0..POLICIES.len())
             .map(|p| per.iter().map(|o| o.0[p]).collect())
             .collect(),
-        estimated_labels: per.iter().map(|o| o.1[0]).collect(),
-        supervised_labels: per.iter().map(|o| o.1[1]).collect(),
-        oracle_labels: per.iter().map(|o| o.1[2]).collect(),
+        labels: (0..POLICIES.len())
+            .map(|p| per.iter().map(|o| o.1[p]).collect())
+            .collect(),
         fixed: (0..duties().len())
             .map(|d| per.iter().map(|o| o.2[d]).collect())
             .collect(),
@@ -458,6 +453,24 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
             .to_vec(),
             rows: Vec::new(),
         };
+        let mut adm = Table {
+            caption: format!(
+                "{label}: pure admittance, and admittance under the supervisor (n = 1 capped while the force rings): median J (m² s) and runs not converged, of {}",
+                2 * n_seeds
+            ),
+            header: [
+                "k_e (N/m)",
+                "admittance",
+                "not converged",
+                "admittance + supervisor",
+                "not converged",
+                "ratio",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: Vec::new(),
+        };
+        let (mut adm_bad, mut adm_sup_bad, mut adm_soft): (usize, usize, f64) = (0, 0, 0.0);
         let mut worst_ratio: f64 = 0.0;
         let mut worst_sup_soft: f64 = 0.0;
         let mut unsettled_sup = 0;
@@ -481,8 +494,8 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
             if *k < 500.0 {
                 worst_sup_soft = worst_sup_soft.max(sratio);
             }
-            unsettled_sup += not_settled(&c.supervised_labels);
-            unsettled_est += not_settled(&c.estimated_labels);
+            unsettled_sup += not_settled(&c.labels[SUPERVISED]);
+            unsettled_est += not_settled(&c.labels[ESTIMATED]);
             if *k <= 5005.0 {
                 settle_worst = settle_worst.max(c.settle_worst());
             }
@@ -505,10 +518,24 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
                 format!("{sratio:.2}"),
                 format!(
                     "{}, {}",
-                    not_settled(&c.estimated_labels),
-                    not_settled(&c.supervised_labels)
+                    not_settled(&c.labels[ESTIMATED]),
+                    not_settled(&c.labels[SUPERVISED])
                 ),
                 format!("{} / {}", ms(c.settle_median()), ms(c.settle_worst())),
+            ]);
+            let (a, a_sup) = (c.median(1), c.median(ADMITTANCE_SUPERVISED));
+            adm_bad += not_settled(&c.labels[1]);
+            adm_sup_bad += not_settled(&c.labels[ADMITTANCE_SUPERVISED]);
+            if *k < 500.0 {
+                adm_soft = adm_soft.max(a_sup / a);
+            }
+            adm.rows.push(vec![
+                format!("{k}"),
+                format!("{a:.3e}"),
+                format!("{}", not_settled(&c.labels[1])),
+                format!("{a_sup:.3e}"),
+                format!("{}", not_settled(&c.labels[ADMITTANCE_SUPERVISED])),
+                format!("{:.2}", a_sup / a),
             ]);
             let wins = c.wins(ESTIMATED, NETWORK);
             head_to_head.rows.push(vec![
@@ -528,7 +555,14 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
             ]);
         }
         s.tables.push(table);
+        s.tables.push(adm);
         let total = 2 * n_seeds * ks.len();
+        s.claims.push(claim(
+            &format!("{label}: admittance under the supervisor converges in every run at every held-out stiffness up to 10 000 N/m, and below 500 N/m costs at most 1.05× pure admittance."),
+            "Not in the thesis; the supervisor is this project's answer to users who want admittance control that backs off when contact makes it ring.",
+            format!("{adm_sup_bad} of {total} runs not converged (pure admittance: {adm_bad}); worst soft-contact ratio {adm_soft:.2}"),
+            adm_sup_bad == 0 && adm_soft <= 1.05,
+        ));
         s.claims.push(claim(
             &format!("{label}: the estimate is within 10 % of k_e within 100 ms of contact at the nominal noise (1 N) and delay (2 ms), at every held-out stiffness up to 5005 N/m, in every run (threshold: worst run ≤ 100 ms)."),
             "Not in the thesis (§4.3 names the estimate as the alternative); the target is this project's.",
@@ -598,9 +632,9 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
                 format!("{:.3e}", c.median(SUPERVISED)),
                 format!(
                     "{}, {}, {}",
-                    not_settled(&c.oracle_labels),
-                    not_settled(&c.estimated_labels),
-                    not_settled(&c.supervised_labels)
+                    not_settled(&c.labels[ORACLE]),
+                    not_settled(&c.labels[ESTIMATED]),
+                    not_settled(&c.labels[SUPERVISED])
                 ),
                 if since > 0.0 {
                     format!("{} / {}", ms(c.settle_median()), ms(c.settle_worst()))
