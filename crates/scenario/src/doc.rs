@@ -315,6 +315,12 @@ pub struct SupervisorDoc {
     /// An energy this many times the ringing threshold drops the cap to 0 at once. Default 8.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub severe: Option<f64>,
+    /// The sustained-ringing level, × the noise's `2σ²` (plus `floor`). Default 2.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sustain: Option<f64>,
+    /// Periods in a row above the sustained level before the cap drops. Default 5.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sustain_periods: Option<u32>,
     /// How far the cap drops. Default 0.25.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub step_down: Option<f64>,

@@ -9,7 +9,10 @@
 //! `E > E_r = threshold · 2σ² + floor`. After `trip_periods` ringing periods in a row the cap
 //! drops by `step_down` (and again after each further `trip_periods`); a period with
 //! `E > severe · E_r` drops it to 0 at once (a diverging loop grows by orders of magnitude in a
-//! few periods). After `release_periods` quiet periods in a row it rises by `step_up`, up to 1. The duty used is `min(inner n, cap)`: the
+//! few periods). Slow ringing near a stability limit may stay below `E_r`: `sustain_periods`
+//! periods in a row above the lower level `E_s = sustain · 2σ² + floor` lower the cap too, and
+//! no release happens while the energy stays above `E_s`. After `release_periods` quiet periods
+//! (below `E_s`) in a row it rises by `step_up`, up to 1. The duty used is `min(inner n, cap)`: the
 //! supervisor only ever moves towards impedance, the controller that stays stable in stiff
 //! contact.
 
@@ -31,6 +34,12 @@ pub struct SupervisorParams {
     pub trip_periods: u32,
     /// A period whose energy exceeds this many times the ringing threshold drops the cap to 0.
     pub severe: f64,
+    /// A lower level, this many times the noise's `2σ²` (plus `floor`): energy above it for
+    /// `sustain_periods` periods in a row is a slow, sustained ringing and lowers the cap too
+    /// (and holds off the release).
+    pub sustain: f64,
+    /// Periods in a row above the sustained level before the cap drops.
+    pub sustain_periods: u32,
     /// How far the cap drops at a trip.
     pub step_down: f64,
     /// Quiet periods in a row before the cap rises.
@@ -49,6 +58,8 @@ impl SupervisorParams {
         floor: 2.0,
         trip_periods: 2,
         severe: 8.0,
+        sustain: 2.0,
+        sustain_periods: 5,
         step_down: 0.25,
         release_periods: 5,
         step_up: 0.1,
@@ -64,6 +75,14 @@ impl SupervisorParams {
                 "severe",
                 self.severe,
                 "must be a finite number >= 1",
+            ));
+        }
+        positive("sustain", self.sustain)?;
+        if self.sustain_periods == 0 {
+            return Err(ParamError::new(
+                "sustain_periods",
+                0.0,
+                "must be at least 1",
             ));
         }
         if self.trip_periods == 0 {
@@ -95,6 +114,8 @@ pub struct Supervisor {
     energy: f64,
     count: u32,
     ringing: u32,
+    /// Periods in a row above the sustained level.
+    elevated: u32,
     quiet: u32,
     trips: u32,
 }
@@ -111,6 +132,7 @@ impl Supervisor {
             energy: 0.0,
             count: 0,
             ringing: 0,
+            elevated: 0,
             quiet: 0,
             trips: 0,
         })
@@ -164,13 +186,20 @@ impl Supervisor {
                 }
             } else if e > self.threshold() {
                 self.ringing += 1;
+                self.elevated += 1;
                 self.quiet = 0;
                 if self.ringing >= self.params.trip_periods {
-                    self.cap = (self.cap - self.params.step_down).max(0.0);
-                    self.ringing = 0;
-                    self.trips += 1;
+                    self.lower();
+                }
+            } else if e > self.sustained_level() {
+                self.ringing = 0;
+                self.elevated += 1;
+                self.quiet = 0;
+                if self.elevated >= self.params.sustain_periods {
+                    self.lower();
                 }
             } else {
+                self.elevated = 0;
                 self.quiet += 1;
                 self.ringing = 0;
                 if self.quiet >= self.params.release_periods {
@@ -184,6 +213,19 @@ impl Supervisor {
         self.cap
     }
 
+    /// Lowers the cap by one step and restarts the counts.
+    fn lower(&mut self) {
+        self.cap = (self.cap - self.params.step_down).max(0.0);
+        self.ringing = 0;
+        self.elevated = 0;
+        self.trips += 1;
+    }
+
+    /// The sustained-ringing level on the difference energy (N²).
+    pub fn sustained_level(&self) -> f64 {
+        self.params.sustain * 2.0 * self.params.noise * self.params.noise + self.params.floor
+    }
+
     /// Back to the start: no cap.
     pub fn reset(&mut self) {
         *self = Self {
@@ -192,6 +234,7 @@ impl Supervisor {
             energy: 0.0,
             count: 0,
             ringing: 0,
+            elevated: 0,
             quiet: 0,
             trips: 0,
             ..*self
@@ -290,6 +333,36 @@ mod tests {
     }
 
     #[test]
+    fn slow_sustained_ringing_below_the_threshold_lowers_the_cap_too() {
+        let mut s = supervised();
+        // With σ = 0 and floor 1: E_r = 1, E_s = 1. Use a supervisor with noise 1 N instead:
+        // E_r = 4·2 + 1 = 9, E_s = 2·2 + 1 = 5.
+        s.supervisor = Supervisor::new(
+            SupervisorParams {
+                noise: 1.0,
+                floor: 1.0,
+                ..SupervisorParams::DEFAULT
+            },
+            Axis::MASS,
+        )
+        .unwrap();
+        // 50 Hz of 11 N: E ≈ 0.5 (11 · 2π · 0.05)² ≈ 6 N², between E_s and E_r.
+        let mut ns = vec![];
+        for p in 0..8 {
+            ns.push(period(&mut s, 20 * p, 11.0));
+        }
+        // Each boundary judges the period before; the fifth elevated period in a row trips
+        // (the ringing rule, two periods above E_r, never fires).
+        assert_eq!(&ns[..5], &[1.0; 5], "{ns:?}");
+        assert_eq!(ns[5], 0.75, "{ns:?}");
+        // While elevated, no release.
+        for p in 8..30 {
+            ns.push(period(&mut s, 20 * p, 11.0));
+        }
+        assert!(ns.windows(2).all(|w| w[1] <= w[0]), "{ns:?}");
+    }
+
+    #[test]
     fn a_severe_period_drops_the_cap_at_once() {
         let mut s = supervised();
         period(&mut s, 0, 0.0);
@@ -325,5 +398,12 @@ mod tests {
             "threshold"
         );
         assert_eq!(bad(SupervisorParams { severe: 0.5, ..d }), "severe");
+        assert_eq!(
+            bad(SupervisorParams {
+                sustain_periods: 0,
+                ..d
+            }),
+            "sustain_periods"
+        );
     }
 }
