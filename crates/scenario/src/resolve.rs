@@ -266,6 +266,28 @@ fn read_file(key: &str, name: &str, base: &Path) -> Result<(String, String), Fai
     Ok((text, abs))
 }
 
+/// The map file `controller.map` names (`requirement` if it is missing); its absolute path goes
+/// into the resolved document.
+fn map_file(
+    c: &ControllerDoc,
+    base: &Path,
+    requirement: &str,
+    out: &mut ControllerDoc,
+) -> Result<impadm::policy::DutyMap, Failure> {
+    let name = c
+        .map
+        .as_deref()
+        .ok_or_else(|| missing("controller.map", requirement))?;
+    let (text, abs) = read_file("controller.map", name, base)?;
+    let map = parse_map_csv(&text).map_err(|m| Failure::File {
+        key: "controller.map".into(),
+        path: abs.clone(),
+        message: m,
+    })?;
+    out.map = Some(abs);
+    Ok(map)
+}
+
 /// The controller named by `[controller]`, and its resolved document.
 fn controller(
     c: &ControllerDoc,
@@ -337,19 +359,12 @@ fn controller(
                     ControllerSpec::Hybrid(Policy::Fixed(FixedDuty(duty)))
                 }
                 PolicyDoc::Map => {
-                    let name = c.map.as_deref().ok_or_else(|| {
-                        missing(
-                            "controller.map",
-                            "is required when controller.policy = \"map\"",
-                        )
-                    })?;
-                    let (text, abs) = read_file("controller.map", name, base)?;
-                    let map = parse_map_csv(&text).map_err(|m| Failure::File {
-                        key: "controller.map".into(),
-                        path: abs.clone(),
-                        message: m,
-                    })?;
-                    out.map = Some(abs);
+                    let map = map_file(
+                        c,
+                        base,
+                        "is required when controller.policy = \"map\"",
+                        &mut out,
+                    )?;
                     ControllerSpec::Hybrid(Policy::Map(MapPolicy {
                         map,
                         stiffness: known.clone(),
@@ -372,19 +387,12 @@ fn controller(
                     ControllerSpec::Hybrid(Policy::Neural(net))
                 }
                 PolicyDoc::Estimated => {
-                    let name = c.map.as_deref().ok_or_else(|| {
-                        missing(
-                            "controller.map",
-                            "is required when controller.policy = \"estimated\" (the map the estimate is read in)",
-                        )
-                    })?;
-                    let (text, abs) = read_file("controller.map", name, base)?;
-                    let map = parse_map_csv(&text).map_err(|m| Failure::File {
-                        key: "controller.map".into(),
-                        path: abs.clone(),
-                        message: m,
-                    })?;
-                    out.map = Some(abs);
+                    let map = map_file(
+                        c,
+                        base,
+                        "is required when controller.policy = \"estimated\" (the map the estimate is read in)",
+                        &mut out,
+                    )?;
                     let (p, doc) = adaptive::estimated(&c.estimator.unwrap_or_default(), map, ctx)?;
                     out.estimator = Some(doc);
                     ControllerSpec::Hybrid(p)

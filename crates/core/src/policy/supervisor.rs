@@ -124,7 +124,12 @@ impl Supervisor {
     /// A supervisor reading the force along `axis`.
     pub fn new(params: SupervisorParams, axis: Axis) -> Result<Self, ParamError> {
         params.validate()?;
-        Ok(Self {
+        Ok(Self::fresh(params, axis))
+    }
+
+    /// The state before the first sample.
+    fn fresh(params: SupervisorParams, axis: Axis) -> Self {
+        Self {
             params,
             axis,
             cap: 1.0,
@@ -135,7 +140,7 @@ impl Supervisor {
             elevated: 0,
             quiet: 0,
             trips: 0,
-        })
+        }
     }
 
     /// The settings.
@@ -228,17 +233,7 @@ impl Supervisor {
 
     /// Back to the start: no cap.
     pub fn reset(&mut self) {
-        *self = Self {
-            cap: 1.0,
-            last_force: None,
-            energy: 0.0,
-            count: 0,
-            ringing: 0,
-            elevated: 0,
-            quiet: 0,
-            trips: 0,
-            ..*self
-        };
+        *self = Self::fresh(self.params, self.axis);
     }
 }
 
