@@ -16,6 +16,7 @@ fn quick_report_is_complete_and_self_contained() {
         "fixed",
         "reference",
         "full_duty",
+        "averaged",
         "trained",
         "estimation",
         "varying",

@@ -1,5 +1,5 @@
 //! The report's claims that hold in the full run (docs/CLAIMS.md), checked on the full-mode
-//! sections that run in seconds: fixed duty cycles, the reference and the ideal case, the reset at n = 1, the trained policies, the held-out grid,
+//! sections that run in seconds: fixed duty cycles, the reference and the ideal case, the reset at n = 1, averaged control, the trained policies, the held-out grid,
 //! time-varying stiffness, robustness, specialised training and command profiles. (The optimal-n and
 //! stability sections' claims are checked by `sweep_claims.rs` and `stability_claims.rs` /
 //! `stability_arm_claims.rs` in the core crate, on the same computations.)
@@ -29,6 +29,15 @@ const HOLD: &[&str] = &[
     "A network trained at the known stiffness (1600 N/m) beats the best",
     "1-DOF: the reset makes n = 1 better behaved than pure admittance in stiff",
     "1-DOF: the reset enlarges the stable range of n = 1",
+    // Section 2b (averaged control).
+    "1-DOF: averaged control is less stable than pure admittance",
+    "1-DOF: switching is more stable than averaging at the same n",
+    "1-DOF: averaged control does not give results as good as switching",
+    "1-DOF: averaged control does not interpolate between the laws",
+    "arm: averaged control is less stable than pure admittance",
+    "arm: switching is more stable than averaging at the same n",
+    "arm: averaged control does not give results as good as switching",
+    "arm: averaged control does not interpolate between the laws",
     "The reference settles at the desired impedance's equilibrium",
     "Without uncertainty, delay and uncompensated friction, impedance control",
     // Section 3b (estimation).
@@ -90,7 +99,7 @@ fn claims_of_the_full_run_hold_and_findings_are_stated() {
             "reproduce",
             "-q",
             "--only",
-            "fixed,reference,full_duty,trained,heldout,estimation,varying,robustness,specialised,profiles",
+            "fixed,reference,full_duty,averaged,trained,heldout,estimation,varying,robustness,specialised,profiles",
             "--out",
         ])
         .arg(&out)

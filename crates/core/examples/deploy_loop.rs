@@ -114,6 +114,15 @@ fn main() {
             let what = match command {
                 Command::Effort(f) => format!("force {f:8.3} N"),
                 Command::Setpoint(sp) => format!("set-point {:.5} m", sp.x),
+                Command::Blend {
+                    effort,
+                    setpoint,
+                    weight,
+                } => format!(
+                    "{:.2} × force {effort:8.3} N + {weight:.2} × set-point {:.5} m",
+                    1.0 - weight,
+                    setpoint.x
+                ),
             };
             println!("t = {t:.3} s  x = {:.5} m  {what}", kin.x);
         }

@@ -31,6 +31,16 @@ pub enum Command<E, S> {
     Effort(E),
     /// Track this set-point with the inner servo until the next sample (admittance phase).
     Setpoint(S),
+    /// Averaged control (thesis §2.6.1, MODEL §9a): the drive applies `(1 − w)` times the
+    /// effort, held, plus `w` times the inner servo's output for the set-point, `w ∈ (0, 1)`.
+    Blend {
+        /// The impedance law's effort.
+        effort: E,
+        /// The admittance model's set-point.
+        setpoint: S,
+        /// The admittance share `w = n`.
+        weight: f64,
+    },
 }
 
 /// The command type of an interface.

@@ -1,6 +1,6 @@
 //! Timing of the two-rate digital loop (MODEL §2, §9).
 
-use crate::control::FullDuty;
+use crate::control::{FullDuty, Mixing};
 use crate::error::{ParamError, positive};
 
 /// The clocks: outer controller period `T`, plant/servo substeps per sample, switching period
@@ -16,6 +16,8 @@ pub struct Timing {
     /// What a hybrid period with `n = 1` does at its boundary (default: continue, pure
     /// admittance; [`FullDuty::Reset`]: the thesis's reset).
     pub full_duty: FullDuty,
+    /// Whether the hybrid switches (default) or averages the two laws (thesis §2.6.1).
+    pub mixing: Mixing,
 }
 
 impl Timing {
@@ -25,6 +27,7 @@ impl Timing {
         substeps: 10,
         period_samples: 20,
         full_duty: FullDuty::Admittance,
+        mixing: Mixing::Switch,
     };
 
     /// Builds the clocks from `T`, the substep count and `δ`, checking that `δ` is a whole
@@ -59,6 +62,7 @@ impl Timing {
             substeps,
             period_samples: p as u32,
             full_duty: FullDuty::Admittance,
+            mixing: Mixing::Switch,
         })
     }
 

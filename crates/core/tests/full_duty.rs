@@ -69,7 +69,7 @@ fn the_reset_restarts_the_model_from_the_transfer_at_every_boundary() {
                     "sample {k}: {sp:?} vs {expected:?}"
                 );
             }
-            Command::Effort(_) => panic!("sample {k}: n = 1 must command the servo"),
+            other => panic!("sample {k}: n = 1 must command the servo, not {other:?}"),
         }
     }
     assert_eq!(restarts, 10);

@@ -27,6 +27,9 @@ fn drive<C: Controller<MassIo>>(c: &mut C) -> f64 {
         match c.update(&input).unwrap() {
             impadm::plant::Command::Effort(f) => acc += f,
             impadm::plant::Command::Setpoint(sp) => acc += sp.x,
+            impadm::plant::Command::Blend {
+                effort, setpoint, ..
+            } => acc += effort + setpoint.x,
         }
     }
     acc
@@ -41,9 +44,16 @@ fn controller_updates_do_not_allocate() {
     // n = 1 with the thesis's reset: a transfer at every period boundary.
     let mut reset =
         Hybrid::new(laws, FixedDuty(1.0), 20).with_full_duty(impadm::control::FullDuty::Reset);
+    // Averaged control: both laws at every sample.
+    let mut averaged =
+        Hybrid::new(laws, FixedDuty(0.6), 20).with_mixing(impadm::control::Mixing::Average);
     let info = allocation_counter::measure(|| {
         std::hint::black_box(
-            drive(&mut hybrid) + drive(&mut imp) + drive(&mut adm) + drive(&mut reset),
+            drive(&mut hybrid)
+                + drive(&mut imp)
+                + drive(&mut adm)
+                + drive(&mut reset)
+                + drive(&mut averaged),
         );
     });
     assert_eq!(info.count_total, 0, "{info:?}");

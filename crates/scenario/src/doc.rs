@@ -203,6 +203,9 @@ pub enum ControllerKindDoc {
     /// The hybrid switch.
     #[default]
     Hybrid,
+    /// Averaged control (thesis §2.6.1): both laws at every sample, the drive applying
+    /// `(1 − n) F_imp + n F_adm`; the duty is chosen as for the hybrid.
+    Averaged,
 }
 
 /// The hybrid's duty policy.

@@ -182,7 +182,7 @@ fn pure_controller_warnings(c: &ControllerDoc, label: &str, out: &mut Vec<String
     let kind = match c.kind {
         ControllerKindDoc::Impedance => "impedance",
         ControllerKindDoc::Admittance => "admittance",
-        ControllerKindDoc::Hybrid => return,
+        ControllerKindDoc::Hybrid | ControllerKindDoc::Averaged => return,
     };
     let given = [
         ("duty", c.duty.map(|d| d.to_string())),

@@ -7,7 +7,7 @@ use crate::weights::{WeightsFile, parse_map_csv};
 use impadm::ParamError;
 use impadm::Timing;
 use impadm::arm::{ArmParams, ArmServo, ArmSetup, ArmTarget, JointFriction};
-use impadm::control::{ControllerSpec, FullDuty};
+use impadm::control::{ControllerSpec, FullDuty, Mixing};
 use impadm::error::finite;
 use impadm::estimate::Axis;
 use impadm::mass::{MassParams, MassSetup, ServoGains};
@@ -74,6 +74,10 @@ fn sim_config(doc: &RunDoc, default_bound: f64) -> Result<SimConfig, ParamError>
         full_duty: match doc.controller.full_duty {
             None | Some(FullDutyDoc::Admittance) => FullDuty::Admittance,
             Some(FullDutyDoc::Reset) => FullDuty::Reset,
+        },
+        mixing: match doc.controller.kind {
+            ControllerKindDoc::Averaged => Mixing::Average,
+            _ => Mixing::Switch,
         },
         ..timing
     };
@@ -304,7 +308,7 @@ fn controller(
     let spec = match c.kind {
         ControllerKindDoc::Impedance => ControllerSpec::Impedance,
         ControllerKindDoc::Admittance => ControllerSpec::Admittance,
-        ControllerKindDoc::Hybrid => {
+        ControllerKindDoc::Hybrid | ControllerKindDoc::Averaged => {
             let policy = match c.policy {
                 Some(p) => p,
                 None => match (c.duty.is_some(), c.map.is_some(), c.weights.is_some()) {
@@ -315,7 +319,7 @@ fn controller(
                     (false, false, false) => {
                         return Err(missing(
                             "controller.duty",
-                            "is required when controller.kind = \"hybrid\" (or give controller.map or controller.weights)",
+                            "is required when controller.kind = \"hybrid\" or \"averaged\" (or give controller.map or controller.weights)",
                         )
                         .into());
                     }
@@ -408,7 +412,20 @@ fn controller(
             }
         }
     };
-    if c.supervisor.is_some() && c.kind != ControllerKindDoc::Hybrid {
+    if c.kind == ControllerKindDoc::Averaged && c.full_duty == Some(FullDutyDoc::Reset) {
+        return Err(ParamError {
+            field: "controller.full_duty".into(),
+            value: "\"reset\"".into(),
+            requirement: "applies only to controller.kind = \"hybrid\" (averaged control has no switch to reset)".into(),
+        }
+        .into());
+    }
+    if c.supervisor.is_some()
+        && !matches!(
+            c.kind,
+            ControllerKindDoc::Hybrid | ControllerKindDoc::Averaged
+        )
+    {
         return Err(ParamError {
             field: "controller.supervisor".into(),
             value: "(given)".into(),
@@ -461,7 +478,13 @@ fn resolved_common(
 }
 
 fn finish(doc: &RunDoc, setup: Setup, controller: ControllerSpec, resolved: RunDoc) -> Run {
-    let name = doc.name.clone().unwrap_or_else(|| controller.label());
+    let name = doc.name.clone().unwrap_or_else(|| {
+        let label = controller.label();
+        match doc.controller.kind {
+            ControllerKindDoc::Averaged => label.replacen("hybrid", "averaged", 1),
+            _ => label,
+        }
+    });
     Run {
         name: name.clone(),
         setup,

@@ -26,6 +26,7 @@ pub fn all() -> Vec<Experiment> {
         ),
         ("optimal", "optimal fixed duty", optimal_map),
         ("full_duty", "the reset at n = 1", super::full_duty::section),
+        ("averaged", "averaged control", super::averaged::section),
         ("trained", "trained policy", super::trained::section),
         ("heldout", "out of sample", super::heldout::section),
         (

@@ -1,6 +1,7 @@
 //! `impadm reproduce`: every experiment of the thesis in one command, into an HTML
 //! report with the thesis's stated outcome next to what we measure.
 
+mod averaged;
 mod estimation;
 mod experiments;
 mod fresh_seeds;
@@ -42,7 +43,7 @@ pub struct Args {
     /// of the scenarios that use them are kept in `DIR/retrained/`.
     #[arg(long)]
     pub retrain: bool,
-    /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, trained, heldout, estimation, varying,
+    /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, averaged, trained, heldout, estimation, varying,
     /// robustness, specialised, profiles, stability).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,

@@ -104,14 +104,34 @@ impl ArmPlant {
     ) -> Vector2<f64> {
         match *u {
             Command::Effort(tau) => tau,
-            // Joint PD with model compensation and first-order hold of the set-point (eq 3.16).
-            Command::Setpoint(sp) => {
-                let target = sp.q + sp.q_dot * (t - t_k);
-                self.servo.kp.component_mul(&(target - q)) - self.servo.kv.component_mul(q_dot)
-                    + self.servo_model.coriolis_torque_at(tr, q_dot)
-                    + self.servo_model.gravity_at(tr)
+            Command::Setpoint(sp) => self.servo_torque(tr, t, q, q_dot, &sp, t_k),
+            // Averaged control (thesis §2.6.1): the two laws' torques mixed.
+            Command::Blend {
+                effort,
+                setpoint,
+                weight,
+            } => {
+                effort * (1.0 - weight)
+                    + self.servo_torque(tr, t, q, q_dot, &setpoint, t_k) * weight
             }
         }
+    }
+
+    /// The joint PD with model compensation and first-order hold of the set-point (eq 3.16).
+    #[inline(always)]
+    fn servo_torque(
+        &self,
+        tr: &Trig,
+        t: f64,
+        q: &Vector2<f64>,
+        q_dot: &Vector2<f64>,
+        sp: &super::ArmSetpoint,
+        t_k: f64,
+    ) -> Vector2<f64> {
+        let target = sp.q + sp.q_dot * (t - t_k);
+        self.servo.kp.component_mul(&(target - q)) - self.servo.kv.component_mul(q_dot)
+            + self.servo_model.coriolis_torque_at(tr, q_dot)
+            + self.servo_model.gravity_at(tr)
     }
 }
 

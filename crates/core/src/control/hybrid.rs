@@ -42,6 +42,30 @@ impl FullDuty {
     }
 }
 
+/// How the two laws share a switching period of duty `n`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mixing {
+    /// The hybrid's switch (eq 2.9): `(1 − n)P` impedance samples, then `nP` admittance samples.
+    #[default]
+    Switch,
+    /// Averaged control (thesis §2.6.1, MODEL §9a), the alternative the thesis argues against:
+    /// at every sample both laws run and the drive applies `(1 − n) F_imp + n F_adm`, with
+    /// `F_adm` the inner servo's output for the admittance model's set-point
+    /// ([`crate::plant::Command::Blend`]). The model runs continuously (no transfer); `n = 0`
+    /// is pure impedance and `n = 1` pure admittance, bit for bit.
+    Average,
+}
+
+impl Mixing {
+    /// `"switch"` or `"average"`, as a scenario writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mixing::Switch => "switch",
+            Mixing::Average => "average",
+        }
+    }
+}
+
 /// The hybrid impedance/admittance controller with duty policy `D`.
 #[derive(Debug, Clone)]
 pub struct Hybrid<L: SwitchedLaws<I>, I: Interface, D> {
@@ -50,6 +74,8 @@ pub struct Hybrid<L: SwitchedLaws<I>, I: Interface, D> {
     period: u32,
     /// What a period with `n = 1` does at its boundary.
     full_duty: FullDuty,
+    /// Switching (the hybrid) or averaged control.
+    mixing: Mixing,
     /// Sample index within the current period.
     slot: u32,
     /// Admittance samples in the current period.
@@ -80,6 +106,7 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
             policy,
             period: period_samples,
             full_duty: FullDuty::Admittance,
+            mixing: Mixing::Switch,
             slot: 0,
             adm_samples: 0,
             last: None,
@@ -90,9 +117,22 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
     }
 
     /// The hybrid the clocks `timing` describe: switching every `timing.period_samples`
-    /// samples, with `timing.full_duty` semantics at `n = 1`.
+    /// samples, with `timing.full_duty` semantics at `n = 1` and `timing.mixing`.
     pub fn for_timing(laws: L, policy: D, timing: &crate::timing::Timing) -> Self {
-        Self::new(laws, policy, timing.period_samples).with_full_duty(timing.full_duty)
+        Self::new(laws, policy, timing.period_samples)
+            .with_full_duty(timing.full_duty)
+            .with_mixing(timing.mixing)
+    }
+
+    /// The same controller with `mixing` (switching, or averaged control).
+    pub fn with_mixing(mut self, mixing: Mixing) -> Self {
+        self.mixing = mixing;
+        self
+    }
+
+    /// Switching or averaged control.
+    pub fn mixing(&self) -> Mixing {
+        self.mixing
     }
 
     /// The same hybrid with `full_duty` semantics for periods with `n = 1`.
@@ -148,6 +188,35 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
         self.slot
     }
 
+    /// One sample of averaged control at the current period's duty.
+    #[inline]
+    fn average(&mut self, input: &IoInput<I>) -> Result<IoCommand<I>, ControlError> {
+        let f = self.laws.impedance(input);
+        self.last_effort = f;
+        self.effort_valid = true;
+        if self.adm_samples == 0 {
+            self.adm = None;
+            self.last = Some(Phase::Impedance);
+            return Ok(IoCommand::<I>::Effort(f));
+        }
+        let mut s = match self.adm {
+            Some(s) => s,
+            None => self.laws.admittance_from_plant(input),
+        };
+        let sp = self.laws.setpoint(&s, input)?;
+        self.laws.advance(&mut s, input);
+        self.adm = Some(s);
+        self.last = Some(Phase::Admittance);
+        if self.adm_samples == self.period {
+            return Ok(IoCommand::<I>::Setpoint(sp));
+        }
+        Ok(IoCommand::<I>::Blend {
+            effort: f,
+            setpoint: sp,
+            weight: f64::from(self.adm_samples) / f64::from(self.period),
+        })
+    }
+
     /// The admittance state continuing this sample's impedance command (`effort`, or computed
     /// here if not given) and its backward difference from the remembered one.
     #[inline]
@@ -179,6 +248,9 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L
         self.slot += 1;
         if self.slot == self.period {
             self.slot = 0;
+        }
+        if self.mixing == Mixing::Average {
+            return self.average(input);
         }
         if !admittance {
             let f = self.laws.impedance(input);

@@ -10,7 +10,7 @@
 
 mod hybrid;
 
-pub use hybrid::{FullDuty, Hybrid};
+pub use hybrid::{FullDuty, Hybrid, Mixing};
 
 use crate::error::FaultReason;
 use crate::plant::{Interface, IoCommand, IoInput};

@@ -22,11 +22,20 @@ impl MassPlant {
     fn drive(&self, t: f64, x: f64, v: f64, u: &IoCommand<MassIo>, t_k: f64) -> f64 {
         match *u {
             Command::Effort(f) => f,
-            // Inner PD servo with first-order hold of the set-point (eq 2.6).
-            Command::Setpoint(sp) => {
-                self.servo.kp * (sp.x + sp.v * (t - t_k) - x) - self.servo.kv * v
-            }
+            Command::Setpoint(sp) => self.servo_force(t, x, v, &sp, t_k),
+            // Averaged control (thesis §2.6.1): the two laws' forces mixed.
+            Command::Blend {
+                effort,
+                setpoint,
+                weight,
+            } => (1.0 - weight) * effort + weight * self.servo_force(t, x, v, &setpoint, t_k),
         }
+    }
+
+    /// The inner PD servo with first-order hold of the set-point (eq 2.6).
+    #[inline(always)]
+    fn servo_force(&self, t: f64, x: f64, v: f64, sp: &super::MassSetpoint, t_k: f64) -> f64 {
+        self.servo.kp * (sp.x + sp.v * (t - t_k) - x) - self.servo.kv * v
     }
 }
 

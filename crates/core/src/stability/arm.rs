@@ -230,7 +230,9 @@ pub fn arm_period_map_with(
     let plant = lin.plant();
     let task = lin.task();
     let mut c = Hybrid::for_timing(lin.laws(), FixedDuty(duty), &lin.sim.timing);
-    let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, adm == period);
+    // Averaged control carries its admittance model across every boundary unless n = 0.
+    let carried = adm == period || (timing.mixing == crate::control::Mixing::Average && adm > 0);
+    let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, carried);
     let steps_per_period = period as usize * timing.substeps as usize;
     let coords = ArmCoordinates::new(layout, plant.wall().normal(), steps_per_period);
     // The initial configuration at rest, as the simulator holds it at t = 0.

@@ -53,6 +53,7 @@ pub fn setup_at<S: Setup>(setup: &S, period: f64, delay: f64, ke: f64) -> Result
     let t = sim.timing;
     sim.timing = Timing {
         full_duty: t.full_duty,
+        mixing: t.mixing,
         ..Timing::new(t.sample_period, t.substeps, period)?
     };
     sim.sensor.delay = delay;

@@ -3,7 +3,7 @@
 
 use super::eigen::{eigenvalues, spectral_radius};
 use super::state::{HybridSim, StateLayout, VectorState, labels, read_state, write_state};
-use crate::control::{FullDuty, Hybrid, SwitchedLaws};
+use crate::control::{FullDuty, Hybrid, Mixing, SwitchedLaws};
 use crate::error::ParamError;
 use crate::mass::{MassLaws, MassSetup};
 use crate::plant::Plant;
@@ -83,7 +83,10 @@ pub fn period_map(setup: &MassSetup, duty: f64) -> Result<PeriodMap, ParamError>
     let plant = lin.plant();
     let task = lin.task();
     let mut c = Hybrid::for_timing(lin.laws(), FixedDuty(duty), &lin.sim.timing);
-    let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, adm == period);
+    // Averaged control carries its admittance model across every boundary (it runs at every
+    // sample) unless n = 0.
+    let carried = adm == period || (lin.sim.timing.mixing == Mixing::Average && adm > 0);
+    let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, carried);
     let matrix = period_matrix(&plant, &mut c, &task, &lin.sim, &layout);
     let mut labels = labels::<<MassLaws as SwitchedLaws<_>>::Admittance>(&layout);
     labels[0] = "x".into();
@@ -125,7 +128,9 @@ where
     // With the reset (FullDuty::Reset) an all-admittance period restarts the model from the
     // transfer at its boundary: the model is not carried over, the impedance command of the
     // boundary's previous sample (the backward difference's other end) is.
-    let reset = admittance_first && controller.full_duty() == FullDuty::Reset;
+    let reset = admittance_first
+        && controller.full_duty() == FullDuty::Reset
+        && controller.mixing() == Mixing::Switch;
     let sim = Simulation::new(plant, controller, task, cfg);
     StateLayout::of(&sim, admittance_first && !reset, reset)
 }

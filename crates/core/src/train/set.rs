@@ -232,6 +232,15 @@ impl TrainingSet {
                     .into(),
             });
         }
+        if self.plant.sim().timing.mixing != crate::control::Mixing::Switch {
+            return Err(ParamError {
+                field: "controller.kind".into(),
+                value: "\"averaged\"".into(),
+                requirement: "the training kernels implement the hybrid's switch only \
+                              (kind = \"hybrid\")"
+                    .into(),
+            });
+        }
         if self.draws > 1000 {
             return Err(ParamError::new(
                 "draws",
