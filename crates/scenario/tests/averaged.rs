@@ -1,4 +1,5 @@
 //! `[controller] kind = "averaged"`: averaged control (thesis §2.6.1, MODEL §9a).
+#![allow(clippy::float_cmp)] // exact values are the claim
 
 use impadm::control::{ControllerSpec, Mixing};
 use impadm::policy::Policy;
