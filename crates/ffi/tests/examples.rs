@@ -1,0 +1,238 @@
+//! The C and C++ examples, compiled against the checked-in header and the library cargo built
+//! for this test (the static library for C, the shared one for C++), run, and checked: the loop
+//! settles where the target impedance says, and every command they printed equals the Rust
+//! controller's for the same inputs.
+
+use impadm::control::{AnyController, Controller, Hybrid};
+use impadm::mass::{MassKinematics, MassSetup};
+use impadm::plant::{Command, Input};
+use impadm::policy::FixedDuty;
+use impadm::profile::CommandProfile;
+use std::path::{Path, PathBuf};
+use std::process::Command as Process;
+
+fn crate_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The folder holding `libimpadm_ffi.a` / `.so` of this build: this test runs from
+/// `<target>/<profile>/deps/`, and cargo puts the library in `<target>/<profile>/`.
+fn library_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("the test's path");
+    let mut candidates: Vec<PathBuf> = exe
+        .ancestors()
+        .skip(1)
+        .take(3)
+        .map(Path::to_path_buf)
+        .collect();
+    if let Some(dir) = std::env::var_os("CARGO_TARGET_DIR") {
+        candidates.push(PathBuf::from(&dir).join("debug"));
+        candidates.push(PathBuf::from(dir).join("release"));
+    }
+    candidates
+        .into_iter()
+        .find(|d| d.join("libimpadm_ffi.a").is_file() && d.join("libimpadm_ffi.so").is_file())
+        .unwrap_or_else(|| {
+            panic!(
+                "no libimpadm_ffi.a beside {} (nor under CARGO_TARGET_DIR)",
+                exe.display()
+            )
+        })
+}
+
+fn run(cmd: &mut Process) -> String {
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed ({}):\n{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("UTF-8 output")
+}
+
+fn have(compiler: &str) -> bool {
+    Process::new(compiler)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// One printed sample: the inputs the program gave `impadm_mass_update` and what it returned.
+struct Sample {
+    t: f64,
+    x: f64,
+    v: f64,
+    force: f64,
+    command: Command<f64, (f64, f64)>,
+}
+
+fn samples(out: &str) -> Vec<Sample> {
+    out.lines()
+        .filter_map(|l| l.strip_prefix("sample "))
+        .map(|l| {
+            let f: Vec<f64> = l
+                .split_whitespace()
+                .map(|w| w.parse().expect("a number"))
+                .collect();
+            assert_eq!(f.len(), 9, "{l}");
+            let command = if f[5] == 0.0 {
+                Command::Effort(f[6])
+            } else {
+                Command::Setpoint((f[7], f[8]))
+            };
+            Sample {
+                t: f[1],
+                x: f[2],
+                v: f[3],
+                force: f[4],
+                command,
+            }
+        })
+        .collect()
+}
+
+fn final_x(out: &str) -> f64 {
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix("final x = "))
+        .expect("a final line");
+    line.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+/// Feeds the printed inputs to `controller` and checks every command against the printed one
+/// (to 1e-12, relative to the value's size); returns the number of set-point samples.
+fn replay<C: Controller<impadm::mass::MassIo>>(
+    controller: &mut C,
+    command: &CommandProfile,
+    samples: &[Sample],
+) -> usize {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+    let mut setpoints = 0;
+    for (k, s) in samples.iter().enumerate() {
+        let input = Input {
+            t: s.t,
+            kin: MassKinematics { x: s.x, v: s.v },
+            force: s.force,
+            reference: command.eval(s.t),
+        };
+        let rust = controller
+            .update(&input)
+            .expect("the 1-DOF laws do not fail");
+        match (rust, s.command) {
+            (Command::Effort(a), Command::Effort(b)) => {
+                assert!(close(a, b), "sample {k}: {a} vs {b}")
+            }
+            (Command::Setpoint(a), Command::Setpoint((x, v))) => {
+                setpoints += 1;
+                assert!(
+                    close(a.x, x) && close(a.v, v),
+                    "sample {k}: {a:?} vs ({x}, {v})"
+                );
+            }
+            (a, b) => panic!("sample {k}: Rust {a:?}, C {b:?}"),
+        }
+    }
+    setpoints
+}
+
+/// `K_d x_0 / (K_d + k_e)`: where the target impedance settles against the examples' spring
+/// (1300 N/m), within the Coulomb friction's band (3 N over K_d + k_e ≈ 2 mm).
+const SETTLED: f64 = 100.0 * 0.5 / (100.0 + 1300.0);
+
+#[test]
+fn the_c_loop_settles_and_matches_the_rust_controller() {
+    let dir = crate_dir();
+    let lib = library_dir();
+    let exe = tempfile::tempdir().unwrap();
+    let bin = exe.path().join("mass_loop");
+    run(Process::new("cc")
+        .args([
+            "-std=c11",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+        ])
+        .arg(format!("-I{}", dir.join("include").display()))
+        .arg(dir.join("examples/c/mass_loop.c"))
+        .arg(lib.join("libimpadm_ffi.a"))
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(&bin));
+    let out = run(Process::new(&bin).args(["--trace", "2000"]));
+    let printed = samples(&out);
+    assert_eq!(printed.len(), 2000);
+    let x = final_x(&out);
+    assert!(
+        (x - SETTLED).abs() < 2.5e-3,
+        "final x = {x}, expected {SETTLED} ± 2.5 mm:\n{out}"
+    );
+
+    // The same controller in Rust, built from the core directly: nominal laws, n = 0.6.
+    let setup = MassSetup::nominal(1300.0);
+    let mut rust = Hybrid::for_timing(setup.laws(), FixedDuty(0.6), &setup.sim.timing);
+    let setpoints = replay(&mut rust, &CommandProfile::step(0.5), &printed);
+    // n = 0.6 of every 20-sample period is admittance: 12 of 20.
+    assert_eq!(setpoints, 2000 * 12 / 20);
+    assert!(
+        out.contains("a NaN position: IMPADM_ERROR_NON_FINITE_INPUT (x = NaN"),
+        "{out}"
+    );
+}
+
+#[test]
+fn the_cpp_hardware_interface_settles_and_matches_the_rust_controller() {
+    if !have("c++") {
+        eprintln!("skipped: no C++ compiler (c++) on this machine");
+        return;
+    }
+    let dir = crate_dir();
+    let lib = library_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let bin = tmp.path().join("hardware_interface");
+    run(Process::new("c++")
+        .args(["-std=c++17", "-O2", "-Wall", "-Wextra", "-Werror"])
+        .arg(format!("-I{}", dir.join("include").display()))
+        .arg(dir.join("examples/cpp/hardware_interface.cpp"))
+        .arg(format!("-L{}", lib.display()))
+        .arg("-limpadm_ffi")
+        .arg(format!("-Wl,-rpath,{}", lib.display()))
+        .arg("-o")
+        .arg(&bin));
+    // The estimated map under the supervisor: the policy that observes every sample.
+    let map = dir.join("../../maps/mass_optimal_wide.csv");
+    let scenario = format!(
+        "plant = \"mass\"\nseed = 1001\n[environment]\nstiffness = 1300\n[controller]\n\
+         kind = \"hybrid\"\npolicy = \"estimated\"\nmap = {:?}\nestimator = {{}}\nsupervisor = {{}}\n",
+        map.display().to_string()
+    );
+    let file = tmp.path().join("scenario.toml");
+    std::fs::write(&file, &scenario).unwrap();
+    let out = run(Process::new(&bin).arg(&file).arg("2000"));
+    let printed = samples(&out);
+    assert_eq!(printed.len(), 2000);
+    let x = final_x(&out);
+    assert!(
+        (x - SETTLED).abs() < 2.5e-3,
+        "final x = {x}, expected {SETTLED} ± 2.5 mm"
+    );
+    assert!(
+        out.contains("a bad scenario: impadm_controller_new_from_scenario: IMPADM_ERROR_SCENARIO"),
+        "{out}"
+    );
+
+    let loaded = impadm_scenario::load_str(&scenario, &[]).unwrap();
+    let run0 = &loaded.runs[0];
+    let impadm_scenario::Setup::Mass(setup) = &run0.setup else {
+        panic!("a mass scenario")
+    };
+    let mut rust =
+        AnyController::new(setup.laws(), &run0.controller, &setup.sim.timing, "x, ẋ, F̃").unwrap();
+    let setpoints = replay(&mut rust, &setup.command, &printed);
+    // The policy changed the duty along the run (it is not a fixed n).
+    assert!(setpoints > 0 && setpoints < 2000, "{setpoints}");
+}
