@@ -1,0 +1,144 @@
+//! The real-time contract, checked with a counting global allocator (`allocation-counter`):
+//! `impadm_mass_update` / `impadm_arm_update` (and the duty and phase queries) allocate nothing
+//! over a long closed-loop run, for every controller and policy a scenario can name, on both
+//! plants, through switches, stiffness changes and command steps. The core's own update is
+//! checked the same way for the same controllers: a whole simulated run of each allocates only
+//! the sensor's delay line (crates/core/tests/no_alloc.rs checks the 1-DOF fixed, estimated and
+//! supervised controllers built by hand; this adds the map, the network and the arm).
+#![allow(unsafe_code)] // calls the C ABI
+
+mod common;
+
+use common::{Seen, arm_loop, controllers, handle, mass_loop, scenario};
+use impadm::control::AnyController;
+use impadm_ffi::impadm_controller_free;
+use impadm_scenario::Setup;
+
+/// Samples per run through the C ABI: 20 s at 1 kHz, 1000 switching periods.
+const SAMPLES: usize = 20_000;
+
+fn check(label: &str, seen: &Seen, info: &allocation_counter::AllocationInfo, fixed_duty: bool) {
+    assert_eq!(info.count_total, 0, "{label}: {info:?}");
+    assert!(seen.final_position.is_finite(), "{label}: {seen:?}");
+    let hybrid = !label.ends_with("impedance") && !label.ends_with("admittance");
+    if hybrid && seen.duty_max < 1.0 {
+        // At least one impedance → admittance switch and back per switching period.
+        assert!(seen.switches >= SAMPLES / 20, "{label}: {seen:?}");
+    }
+    if !fixed_duty {
+        assert!(
+            seen.duty_max > seen.duty_min,
+            "{label}: the duty never changed: {seen:?}"
+        );
+    }
+}
+
+#[test]
+fn updates_through_the_c_abi_do_not_allocate_for_any_controller_or_policy() {
+    for plant in ["mass", "arm"] {
+        for (label, controller) in controllers(plant) {
+            let text = scenario(plant, &controller, SAMPLES as f64 * 1e-3);
+            let run = impadm_scenario::load_str(&text, &[])
+                .unwrap()
+                .runs
+                .remove(0);
+            let h = handle(&text);
+            let fixed = label.contains("impedance")
+                || label.contains("admittance")
+                || label.contains("n=0.6")
+                || label.contains("reset");
+            // Everything is built before the measurement: the handle, the plant, the loop.
+            let (seen, info) = match &run.setup {
+                Setup::Mass(s) => {
+                    let plant = s.plant();
+                    let mut seen = Seen::default();
+                    let info = allocation_counter::measure(|| {
+                        seen = mass_loop(h, s, &plant, SAMPLES, |f| f());
+                    });
+                    (seen, info)
+                }
+                Setup::Arm(s) => {
+                    let plant = s.plant();
+                    let mut seen = Seen::default();
+                    let info = allocation_counter::measure(|| {
+                        seen = arm_loop(h, s, &plant, SAMPLES, |f| f());
+                    });
+                    (seen, info)
+                }
+            };
+            // SAFETY: the live handle made above, freed once.
+            unsafe { impadm_controller_free(h) };
+            check(&label, &seen, &info, fixed);
+            eprintln!("{label}: no allocation in {SAMPLES} updates; {seen:?}");
+        }
+    }
+}
+
+#[test]
+fn a_core_run_of_every_controller_allocates_only_the_delay_line() {
+    for plant in ["mass", "arm"] {
+        for (label, controller) in controllers(plant) {
+            let text = scenario(plant, &controller, 5.0);
+            let run = impadm_scenario::load_str(&text, &[])
+                .unwrap()
+                .runs
+                .remove(0);
+            let info = match &run.setup {
+                Setup::Mass(s) => {
+                    let mut c =
+                        AnyController::new(s.laws(), &run.controller, &s.sim.timing, "x, ẋ, F̃")
+                            .unwrap();
+                    let (plant, task) = (s.plant(), s.task());
+                    allocation_counter::measure(|| {
+                        let o = impadm::sim::simulate(&plant, &mut c, &task, &s.sim, &mut ());
+                        assert!(o.stable(), "{label}: {o:?}");
+                    })
+                }
+                Setup::Arm(s) => {
+                    let mut c = AnyController::new(
+                        s.laws(),
+                        &run.controller,
+                        &s.sim.timing,
+                        "x, ẋ, F_x, y, ẏ, F_y",
+                    )
+                    .unwrap();
+                    let (plant, task) = (s.plant(), s.task());
+                    allocation_counter::measure(|| {
+                        let o = impadm::sim::simulate(&plant, &mut c, &task, &s.sim, &mut ());
+                        assert!(o.stable(), "{label}: {o:?}");
+                    })
+                }
+            };
+            assert_eq!(info.count_total, 1, "{label}: {info:?}");
+        }
+    }
+}
+
+#[test]
+fn an_error_path_allocates_and_the_next_success_does_not() {
+    // The documented exception: a failed update writes the thread-local message (allocates);
+    // a successful update afterwards neither reads nor writes it.
+    let text = scenario("mass", "kind = \"hybrid\"\nduty = 0.6", 1.0);
+    let h = handle(&text);
+    let mut c = impadm_ffi::impadm_mass_command {
+        kind: impadm_ffi::impadm_command_kind::IMPADM_COMMAND_EFFORT,
+        effort: 0.0,
+        setpoint: 0.0,
+        setpoint_rate: 0.0,
+    };
+    let null = std::ptr::null();
+    // SAFETY (all): a live handle, valid pointers.
+    let bad = allocation_counter::measure(|| {
+        let s = unsafe { impadm_ffi::impadm_mass_update(h, 0.0, f64::NAN, 0.0, 0.0, null, &mut c) };
+        assert_eq!(s, impadm_ffi::IMPADM_ERROR_NON_FINITE_INPUT);
+    });
+    assert!(bad.count_total > 0, "{bad:?}");
+    let good = allocation_counter::measure(|| {
+        let s = unsafe { impadm_ffi::impadm_mass_update(h, 0.0, 0.0, 0.0, 0.0, null, &mut c) };
+        assert_eq!(s, impadm_ffi::IMPADM_OK);
+    });
+    assert_eq!(good.count_total, 0, "{good:?}");
+    assert!(common::last_error().contains("x = NaN"));
+    // SAFETY: the live handle, freed once.
+    unsafe { impadm_controller_free(h) };
+}
