@@ -1,1 +1,105 @@
-fn main() {}
+//! The latency of one `update` through the C ABI, per controller: one million calls each in a
+//! closed loop against the core's plant (so the inputs are a real run's: contact, switches, the
+//! stiffness and the command changing), every call timed on its own with `Instant` around it,
+//! then the median, p99, p99.9 and max. Also the memory size of each handle.
+//!
+//! Run: `cargo run --release -p impadm-ffi --example latency [-- CALLS]` (default 1 000 000).
+//! The numbers include the timer's own cost (printed first: two `Instant::now()` in a row).
+#![allow(unsafe_code)] // calls the C ABI
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::{arm_loop, controllers, handle, mass_loop, scenario};
+use impadm_ffi::impadm_controller_free;
+use impadm_scenario::Setup;
+use std::time::Instant;
+
+fn percentiles(mut ns: Vec<u32>) -> String {
+    ns.sort_unstable();
+    let at = |q: f64| ns[((ns.len() as f64 * q) as usize).min(ns.len() - 1)];
+    let mean = ns.iter().map(|&v| f64::from(v)).sum::<f64>() / ns.len() as f64;
+    format!(
+        "{:>7} {:>7} {:>7} {:>8} {:>9} {:>8.0}",
+        at(0.5),
+        at(0.99),
+        at(0.999),
+        at(0.9999),
+        ns[ns.len() - 1],
+        mean
+    )
+}
+
+fn main() {
+    let calls: usize = std::env::args()
+        .nth(1)
+        .map_or(1_000_000, |a| a.parse().expect("CALLS: a number"));
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "# {calls} timed update calls per controller; load average {}",
+        load.trim()
+    );
+
+    // The timer alone.
+    let mut ns: Vec<u32> = Vec::with_capacity(calls);
+    for _ in 0..calls {
+        let a = Instant::now();
+        let b = Instant::now();
+        ns.push((b - a).as_nanos() as u32);
+    }
+    println!(
+        "{:<28} {:>7} {:>7} {:>7} {:>8} {:>9} {:>8}",
+        "update latency (ns)", "median", "p99", "p99.9", "p99.99", "max", "mean"
+    );
+    println!("{:<28} {}", "(timer only)", percentiles(ns));
+
+    for plant in ["mass", "arm"] {
+        for (label, controller) in controllers(plant) {
+            let text = scenario(plant, &controller, calls as f64 * 1e-3);
+            let run = impadm_scenario::load_str(&text, &[])
+                .unwrap()
+                .runs
+                .remove(0);
+            let h = handle(&text);
+            let mut ns: Vec<u32> = Vec::with_capacity(calls);
+            let time = |f: &mut dyn FnMut()| {
+                let a = Instant::now();
+                f();
+                let b = Instant::now();
+                ns.push((b - a).as_nanos() as u32);
+            };
+            match &run.setup {
+                Setup::Mass(s) => mass_loop(h, s, &s.plant(), calls, time),
+                Setup::Arm(s) => arm_loop(h, s, &s.plant(), calls, time),
+            };
+            // SAFETY: the live handle made above, freed once.
+            unsafe { impadm_controller_free(h) };
+            println!("{label:<28} {}", percentiles(ns));
+        }
+    }
+
+    use impadm::arm::{ArmIo, ArmLaws, ArmPlant};
+    use impadm::control::AnyController;
+    use impadm::mass::{MassIo, MassLaws, MassPlant};
+    use std::mem::size_of;
+    println!("\n# memory (bytes, std::mem::size_of)");
+    println!(
+        "impadm_controller (the whole handle, one allocation): {}",
+        size_of::<impadm_ffi::impadm_controller>()
+    );
+    println!(
+        "  1-DOF controller AnyController<MassLaws>: {}, its plant (servo, reference): {}",
+        size_of::<AnyController<MassLaws, MassIo>>(),
+        size_of::<MassPlant>()
+    );
+    println!(
+        "  arm controller AnyController<ArmLaws>: {}, its plant: {}",
+        size_of::<AnyController<ArmLaws, ArmIo>>(),
+        size_of::<ArmPlant>()
+    );
+    println!(
+        "  on the heap besides: the supervised policy's box {} B; a map's points 16 B each \
+         (maps/*_optimal_wide.csv: a few hundred); a piecewise stiffness or command profile's points",
+        size_of::<impadm::policy::Supervised>()
+    );
+}

@@ -3,41 +3,20 @@
 //! settles where the target impedance says, and every command they printed equals the Rust
 //! controller's for the same inputs.
 
+#![allow(unsafe_code)] // the shared module calls the C ABI
+
+mod common;
+
 use impadm::control::{AnyController, Controller, Hybrid};
 use impadm::mass::{MassKinematics, MassSetup};
 use impadm::plant::{Command, Input};
 use impadm::policy::FixedDuty;
 use impadm::profile::CommandProfile;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command as Process;
 
 fn crate_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The folder holding `libimpadm_ffi.a` / `.so` of this build: this test runs from
-/// `<target>/<profile>/deps/`, and cargo puts the library in `<target>/<profile>/`.
-fn library_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("the test's path");
-    let mut candidates: Vec<PathBuf> = exe
-        .ancestors()
-        .skip(1)
-        .take(3)
-        .map(Path::to_path_buf)
-        .collect();
-    if let Some(dir) = std::env::var_os("CARGO_TARGET_DIR") {
-        candidates.push(PathBuf::from(&dir).join("debug"));
-        candidates.push(PathBuf::from(dir).join("release"));
-    }
-    candidates
-        .into_iter()
-        .find(|d| d.join("libimpadm_ffi.a").is_file() && d.join("libimpadm_ffi.so").is_file())
-        .unwrap_or_else(|| {
-            panic!(
-                "no libimpadm_ffi.a beside {} (nor under CARGO_TARGET_DIR)",
-                exe.display()
-            )
-        })
 }
 
 fn run(cmd: &mut Process) -> String {
@@ -146,7 +125,7 @@ const SETTLED: f64 = 100.0 * 0.5 / (100.0 + 1300.0);
 #[test]
 fn the_c_loop_settles_and_matches_the_rust_controller() {
     let dir = crate_dir();
-    let lib = library_dir();
+    let lib = common::library_dir();
     let exe = tempfile::tempdir().unwrap();
     let bin = exe.path().join("mass_loop");
     run(Process::new("cc")
@@ -191,7 +170,7 @@ fn the_cpp_hardware_interface_settles_and_matches_the_rust_controller() {
         return;
     }
     let dir = crate_dir();
-    let lib = library_dir();
+    let lib = common::library_dir();
     let tmp = tempfile::tempdir().unwrap();
     let bin = tmp.path().join("hardware_interface");
     run(Process::new("c++")

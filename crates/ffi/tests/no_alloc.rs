@@ -66,6 +66,15 @@ fn updates_through_the_c_abi_do_not_allocate_for_any_controller_or_policy() {
                     (seen, info)
                 }
             };
+            // A reset (back to the state before the first update) allocates nothing either.
+            // SAFETY: the live handle made above.
+            let reset = allocation_counter::measure(|| {
+                assert_eq!(
+                    unsafe { impadm_ffi::impadm_controller_reset(h) },
+                    impadm_ffi::IMPADM_OK
+                );
+            });
+            assert_eq!(reset.count_total, 0, "{label}: reset {reset:?}");
             // SAFETY: the live handle made above, freed once.
             unsafe { impadm_controller_free(h) };
             check(&label, &seen, &info, fixed);

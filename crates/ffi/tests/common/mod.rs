@@ -79,6 +79,31 @@ pub fn scenario(plant: &str, controller: &str, seconds: f64) -> String {
     )
 }
 
+/// The folder holding `libimpadm_ffi.a` / `.so` of this build: this test runs from
+/// `<target>/<profile>/deps/`, and cargo puts the library in `<target>/<profile>/`.
+pub fn library_dir() -> std::path::PathBuf {
+    let exe = std::env::current_exe().expect("the test's path");
+    let mut candidates: Vec<std::path::PathBuf> = exe
+        .ancestors()
+        .skip(1)
+        .take(3)
+        .map(std::path::Path::to_path_buf)
+        .collect();
+    if let Some(dir) = std::env::var_os("CARGO_TARGET_DIR") {
+        candidates.push(std::path::PathBuf::from(&dir).join("debug"));
+        candidates.push(std::path::PathBuf::from(dir).join("release"));
+    }
+    candidates
+        .into_iter()
+        .find(|d| d.join("libimpadm_ffi.a").is_file() && d.join("libimpadm_ffi.so").is_file())
+        .unwrap_or_else(|| {
+            panic!(
+                "no libimpadm_ffi.a beside {} (nor under CARGO_TARGET_DIR)",
+                exe.display()
+            )
+        })
+}
+
 /// A new handle for `text` (panics with the library's message on failure).
 pub fn handle(text: &str) -> *mut impadm_controller {
     let c = CString::new(text).unwrap();
