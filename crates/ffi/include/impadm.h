@@ -154,6 +154,16 @@ enum impadm_status impadm_controller_new_from_scenario(const char *toml_text,
                                                        const char *run_name,
                                                        struct impadm_controller **out);
 
+// As `impadm_controller_new_from_scenario`, from a scenario file (UTF-8 path): files it names
+// are relative to the file's folder, as `impadm simulate` reads them.
+//
+// # Safety
+// `path` (and `run_name` unless NULL) are NUL-terminated strings; `out` points to writable
+// memory for a pointer.
+enum impadm_status impadm_controller_new_from_scenario_file(const char *path,
+                                                            const char *run_name,
+                                                            struct impadm_controller **out);
+
 // Fills `*out` with the thesis's nominal 1-DOF parameters (MODEL §4).
 //
 // # Safety

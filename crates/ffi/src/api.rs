@@ -254,6 +254,31 @@ pub unsafe extern "C" fn impadm_controller_new_from_scenario(
     })
 }
 
+/// As `impadm_controller_new_from_scenario`, from a scenario file (UTF-8 path): files it names
+/// are relative to the file's folder, as `impadm simulate` reads them.
+///
+/// # Safety
+/// `path` (and `run_name` unless NULL) are NUL-terminated strings; `out` points to writable
+/// memory for a pointer.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn impadm_controller_new_from_scenario_file(
+    path: *const c_char,
+    run_name: *const c_char,
+    out: *mut *mut impadm_controller,
+) -> impadm_status {
+    guard(|| {
+        // SAFETY (all three calls): the caller's promise above.
+        let path = unsafe { string(path, "path") }?;
+        let run = if run_name.is_null() {
+            None
+        } else {
+            Some(unsafe { string(run_name, "run_name") }?)
+        };
+        let h = Handle::from_scenario_file(path, run)?;
+        unsafe { hand_out(out, h) }
+    })
+}
+
 /// Fills `*out` with the thesis's nominal 1-DOF parameters (MODEL §4).
 ///
 /// # Safety

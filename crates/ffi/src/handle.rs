@@ -154,6 +154,21 @@ impl Handle {
     pub(crate) fn from_scenario(text: &str, run: Option<&str>) -> Result<Self, Failure> {
         let scenario = impadm_scenario::load_str(text, &[])
             .map_err(|e| Failure::new(IMPADM_ERROR_SCENARIO, e.to_string()))?;
+        Self::from_loaded(&scenario, run)
+    }
+
+    /// The handle of run `run` (or the first run) of a scenario file; files it names are
+    /// relative to its folder.
+    pub(crate) fn from_scenario_file(path: &str, run: Option<&str>) -> Result<Self, Failure> {
+        let scenario = impadm_scenario::load_file(std::path::Path::new(path), &[])
+            .map_err(|e| Failure::new(IMPADM_ERROR_SCENARIO, e.to_string()))?;
+        Self::from_loaded(&scenario, run)
+    }
+
+    fn from_loaded(
+        scenario: &impadm_scenario::Scenario,
+        run: Option<&str>,
+    ) -> Result<Self, Failure> {
         let chosen = match run {
             None => scenario.runs.first(),
             Some(name) => scenario.runs.iter().find(|r| r.name == name),

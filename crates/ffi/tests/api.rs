@@ -585,3 +585,41 @@ fn every_entry_point_is_guarded() {
     }
     assert!(count >= 19, "{count}");
 }
+
+#[test]
+fn a_scenario_file_reads_its_files_relative_to_its_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        common::root().join("maps/mass_optimal.csv"),
+        dir.path().join("m.csv"),
+    )
+    .unwrap();
+    let text = "plant = \"mass\"\n[environment]\nstiffness = 700\n\
+                [controller]\nkind = \"hybrid\"\npolicy = \"map\"\nmap = \"m.csv\"\n";
+    let file = dir.path().join("s.toml");
+    std::fs::write(&file, text).unwrap();
+    let path = std::ffi::CString::new(file.to_str().unwrap()).unwrap();
+    let mut h = null_mut();
+    // SAFETY: NUL-terminated strings, a valid out pointer; the handle freed once.
+    unsafe {
+        let s = impadm_controller_new_from_scenario_file(path.as_ptr(), null(), &mut h);
+        assert_eq!(s, IMPADM_OK, "{}", last_error());
+        let mut c = mass_command();
+        assert_eq!(
+            impadm_mass_update(h, 0.0, 0.0, 0.0, 0.0, null(), &mut c),
+            IMPADM_OK
+        );
+        let mut duty = 0.0;
+        impadm_controller_duty(h, &mut duty);
+        assert!(duty > 0.0 && duty < 1.0, "{duty}");
+        impadm_controller_free(h);
+    }
+    // The same text from memory reads m.csv from the working directory: not there.
+    let (s, m) = create(text, None);
+    assert_eq!(s, IMPADM_ERROR_SCENARIO);
+    assert!(m.contains("m.csv"), "{m}");
+    let missing = std::ffi::CString::new("/no/such/scenario.toml").unwrap();
+    // SAFETY: as above.
+    let s = unsafe { impadm_controller_new_from_scenario_file(missing.as_ptr(), null(), &mut h) };
+    assert_eq!(s, IMPADM_ERROR_SCENARIO);
+}

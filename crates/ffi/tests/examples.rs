@@ -186,12 +186,19 @@ fn the_cpp_hardware_interface_settles_and_matches_the_rust_controller() {
     let map = dir.join("../../maps/mass_optimal_wide.csv");
     let scenario = format!(
         "plant = \"mass\"\nseed = 1001\n[environment]\nstiffness = 1300\n[controller]\n\
-         kind = \"hybrid\"\npolicy = \"estimated\"\nmap = {:?}\nestimator = {{}}\nsupervisor = {{}}\n",
+         kind = \"impedance\"\n[[runs]]\nname = \"estimated\"\ncontroller = {{ kind = \"hybrid\", \
+         policy = \"estimated\", map = {:?}, estimator = {{}}, supervisor = {{}} }}\n",
         map.display().to_string()
     );
     let file = tmp.path().join("scenario.toml");
     std::fs::write(&file, &scenario).unwrap();
-    let out = run(Process::new(&bin).arg(&file).arg("2000"));
+    // Cargo's LD_LIBRARY_PATH for tests lists `<target>/debug` (where `cargo build` leaves a
+    // possibly older library) before the rpath: run with the rpath alone.
+    let out = run(Process::new(&bin)
+        .env_remove("LD_LIBRARY_PATH")
+        .arg(&file)
+        .arg("2000")
+        .arg("estimated"));
     let printed = samples(&out);
     assert_eq!(printed.len(), 2000);
     let x = final_x(&out);
@@ -206,6 +213,7 @@ fn the_cpp_hardware_interface_settles_and_matches_the_rust_controller() {
 
     let loaded = impadm_scenario::load_str(&scenario, &[]).unwrap();
     let run0 = &loaded.runs[0];
+    assert_eq!(run0.name, "estimated");
     let impadm_scenario::Setup::Mass(setup) = &run0.setup else {
         panic!("a mass scenario")
     };

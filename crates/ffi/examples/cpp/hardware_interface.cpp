@@ -2,8 +2,8 @@
 //
 // `impadm::Controller` is an RAII wrapper around the C handle (freed in its destructor, errors
 // thrown as `impadm::Error` with the library's message). `MassHardwareInterface` has the shape of
-// a ros2_control SystemInterface plus its controller: on_init() builds the controller from a
-// scenario file, read() copies the drive's state interfaces (position, velocity, force), update()
+// a ros2_control SystemInterface plus its controller: the constructor (on_init) builds the controller from a
+// scenario file (its first run, or the one named), read() copies the drive's state interfaces (position, velocity, force), update()
 // runs the controller, write() hands the command interface (effort, or a set-point with its rate)
 // to the drive. The drive is a simulated 1-DOF mass against a spring, as in mass_loop.c; in its
 // admittance phase it runs the library's servo law.
@@ -11,12 +11,10 @@
 // Build (from the repository root, after `cargo build --release -p impadm-ffi`):
 //   c++ -std=c++17 -O2 -Icrates/ffi/include crates/ffi/examples/cpp/hardware_interface.cpp
 //       -Ltarget/release -limpadm_ffi -Wl,-rpath,$PWD/target/release -o hardware_interface
-// Run: ./hardware_interface SCENARIO.toml [samples]   (prints every sample, then the final state)
+// Run: ./hardware_interface SCENARIO.toml [samples [run]]   (prints every sample, then the end)
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -53,6 +51,13 @@ class Controller {
     impadm_controller* h = nullptr;
     check("impadm_controller_new_from_scenario",
           impadm_controller_new_from_scenario(toml.c_str(), run, &h));
+    return Controller(h);
+  }
+  // Files the scenario names (map, weights) are relative to its folder.
+  static Controller from_scenario_file(const std::string& path, const char* run = nullptr) {
+    impadm_controller* h = nullptr;
+    check("impadm_controller_new_from_scenario_file",
+          impadm_controller_new_from_scenario_file(path.c_str(), run, &h));
     return Controller(h);
   }
 
@@ -121,8 +126,9 @@ enum class return_type { OK, ERROR };
 
 class MassHardwareInterface {
  public:
-  explicit MassHardwareInterface(const std::string& scenario_toml)
-      : controller_(impadm::Controller::from_scenario(scenario_toml)),
+  // on_init: the controller of run `run` (nullptr: the first) of a scenario file.
+  MassHardwareInterface(const std::string& scenario_file, const char* run)
+      : controller_(impadm::Controller::from_scenario_file(scenario_file, run)),
         period_(controller_.sample_period()) {}
 
   // State interfaces <- drive.
@@ -172,15 +178,13 @@ class MassHardwareInterface {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s SCENARIO.toml [samples]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s SCENARIO.toml [samples [run]]\n", argv[0]);
     return 2;
   }
-  std::ifstream file(argv[1]);
-  std::stringstream text;
-  text << file.rdbuf();
   const long samples = argc > 2 ? std::stol(argv[2]) : 2000;
+  const char* run = argc > 3 ? argv[3] : nullptr;
   try {
-    MassHardwareInterface hw(text.str());
+    MassHardwareInterface hw(argv[1], run);
     for (long k = 0; k < samples; ++k) {
       const double t = static_cast<double>(k) * hw.period();
       if (hw.read(t) != return_type::OK || hw.update(t) != return_type::OK ||

@@ -80,7 +80,8 @@ pub fn scenario(plant: &str, controller: &str, seconds: f64) -> String {
 }
 
 /// The folder holding `libimpadm_ffi.a` / `.so` of this build: this test runs from
-/// `<target>/<profile>/deps/`, and cargo puts the library in `<target>/<profile>/`.
+/// `<target>/<profile>/deps/`, where `cargo test` also leaves the libraries it built for it
+/// (first choice); `<target>/<profile>/` holds those of the last `cargo build`, maybe older.
 pub fn library_dir() -> std::path::PathBuf {
     let exe = std::env::current_exe().expect("the test's path");
     let mut candidates: Vec<std::path::PathBuf> = exe
