@@ -166,6 +166,11 @@ fn the_c_loop_settles_and_matches_the_rust_controller() {
 #[test]
 fn the_cpp_hardware_interface_settles_and_matches_the_rust_controller() {
     if !have("c++") {
+        // CI installs one and sets IMPADM_REQUIRE_CXX=1 (.ci/run): there a skip is a failure.
+        assert!(
+            std::env::var_os("IMPADM_REQUIRE_CXX").is_none(),
+            "no C++ compiler (c++) on this machine, and IMPADM_REQUIRE_CXX is set"
+        );
         eprintln!("skipped: no C++ compiler (c++) on this machine");
         return;
     }
