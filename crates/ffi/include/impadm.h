@@ -61,6 +61,9 @@ typedef enum impadm_command_kind {
   // Track `setpoint + setpoint_rate · (t − t_k)` with the drive's position servo until the
   // next sample.
   IMPADM_COMMAND_SETPOINT = 1,
+  // Averaged control (`kind = "averaged"`, MODEL §9a): apply `(1 − weight) · effort` plus
+  // `weight` times the position servo's output for the set-point, until the next sample.
+  IMPADM_COMMAND_BLEND = 2,
 } impadm_command_kind;
 
 // An opaque controller. Create it with `impadm_controller_new_from_scenario` or
@@ -101,28 +104,36 @@ typedef struct impadm_ref1 {
   double acc;
 } impadm_ref1;
 
-// A 1-DOF command. Only the fields of `kind` are meaningful; the others are 0.
+// A 1-DOF command. Only the fields of `kind` are meaningful; the others are 0 (but `weight`, the
+// admittance share: 0 for an effort, 1 for a set-point). In every case the drive's force is
+// `(1 − weight) · effort + weight · servo(setpoint, setpoint_rate)`.
 typedef struct impadm_mass_command {
-  // Effort or set-point.
+  // Effort, set-point or blend.
   enum impadm_command_kind kind;
-  // The force (N), for `IMPADM_COMMAND_EFFORT`.
+  // The force (N), for `IMPADM_COMMAND_EFFORT` and `IMPADM_COMMAND_BLEND`.
   double effort;
-  // `x_d(t_k)` (m), for `IMPADM_COMMAND_SETPOINT`.
+  // `x_d(t_k)` (m), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
   double setpoint;
-  // `ẋ_d(t_k)` (m/s), for `IMPADM_COMMAND_SETPOINT`.
+  // `ẋ_d(t_k)` (m/s), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
   double setpoint_rate;
+  // The admittance share: 0 (effort), 1 (set-point), `n ∈ (0, 1)` (blend).
+  double weight;
 } impadm_mass_command;
 
-// An arm command in joint space. Only the fields of `kind` are meaningful; the others are 0.
+// An arm command in joint space. Only the fields of `kind` are meaningful; the others are 0 (but
+// `weight`, as for `impadm_mass_command`): the drive's torque is
+// `(1 − weight) · effort + weight · servo(setpoint, setpoint_rate)`.
 typedef struct impadm_arm_command {
-  // Effort or set-point.
+  // Effort, set-point or blend.
   enum impadm_command_kind kind;
-  // Joint torques (N m), for `IMPADM_COMMAND_EFFORT`.
+  // Joint torques (N m), for `IMPADM_COMMAND_EFFORT` and `IMPADM_COMMAND_BLEND`.
   double effort[2];
-  // `q_d(t_k)` (rad), for `IMPADM_COMMAND_SETPOINT`.
+  // `q_d(t_k)` (rad), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
   double setpoint[2];
-  // `q̇_d(t_k)` (rad/s), for `IMPADM_COMMAND_SETPOINT`.
+  // `q̇_d(t_k)` (rad/s), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
   double setpoint_rate[2];
+  // The admittance share: 0 (effort), 1 (set-point), `n ∈ (0, 1)` (blend).
+  double weight;
 } impadm_arm_command;
 
 #ifdef __cplusplus

@@ -557,12 +557,25 @@ pub unsafe extern "C" fn impadm_mass_update(
                 effort: f,
                 setpoint: 0.0,
                 setpoint_rate: 0.0,
+                weight: 0.0,
             },
             Command::Setpoint(sp) => impadm_mass_command {
                 kind: impadm_command_kind::IMPADM_COMMAND_SETPOINT,
                 effort: 0.0,
                 setpoint: sp.x,
                 setpoint_rate: sp.v,
+                weight: 1.0,
+            },
+            Command::Blend {
+                effort,
+                setpoint,
+                weight,
+            } => impadm_mass_command {
+                kind: impadm_command_kind::IMPADM_COMMAND_BLEND,
+                effort,
+                setpoint: setpoint.x,
+                setpoint_rate: setpoint.v,
+                weight,
             },
         };
         unsafe { write(out, cmd, "out") }
@@ -616,12 +629,25 @@ pub unsafe extern "C" fn impadm_arm_update(
                 effort: [tau[0], tau[1]],
                 setpoint: [0.0; 2],
                 setpoint_rate: [0.0; 2],
+                weight: 0.0,
             },
             Command::Setpoint(sp) => impadm_arm_command {
                 kind: impadm_command_kind::IMPADM_COMMAND_SETPOINT,
                 effort: [0.0; 2],
                 setpoint: [sp.q[0], sp.q[1]],
                 setpoint_rate: [sp.q_dot[0], sp.q_dot[1]],
+                weight: 1.0,
+            },
+            Command::Blend {
+                effort,
+                setpoint,
+                weight,
+            } => impadm_arm_command {
+                kind: impadm_command_kind::IMPADM_COMMAND_BLEND,
+                effort: [effort[0], effort[1]],
+                setpoint: [setpoint.q[0], setpoint.q[1]],
+                setpoint_rate: [setpoint.q_dot[0], setpoint.q_dot[1]],
+                weight,
             },
         };
         unsafe { write(out, cmd, "out") }

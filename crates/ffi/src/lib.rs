@@ -72,34 +72,45 @@ pub enum impadm_command_kind {
     /// Track `setpoint + setpoint_rate · (t − t_k)` with the drive's position servo until the
     /// next sample.
     IMPADM_COMMAND_SETPOINT = 1,
+    /// Averaged control (`kind = "averaged"`, MODEL §9a): apply `(1 − weight) · effort` plus
+    /// `weight` times the position servo's output for the set-point, until the next sample.
+    IMPADM_COMMAND_BLEND = 2,
 }
 
-/// A 1-DOF command. Only the fields of `kind` are meaningful; the others are 0.
+/// A 1-DOF command. Only the fields of `kind` are meaningful; the others are 0 (but `weight`, the
+/// admittance share: 0 for an effort, 1 for a set-point). In every case the drive's force is
+/// `(1 − weight) · effort + weight · servo(setpoint, setpoint_rate)`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct impadm_mass_command {
-    /// Effort or set-point.
+    /// Effort, set-point or blend.
     pub kind: impadm_command_kind,
-    /// The force (N), for `IMPADM_COMMAND_EFFORT`.
+    /// The force (N), for `IMPADM_COMMAND_EFFORT` and `IMPADM_COMMAND_BLEND`.
     pub effort: f64,
-    /// `x_d(t_k)` (m), for `IMPADM_COMMAND_SETPOINT`.
+    /// `x_d(t_k)` (m), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
     pub setpoint: f64,
-    /// `ẋ_d(t_k)` (m/s), for `IMPADM_COMMAND_SETPOINT`.
+    /// `ẋ_d(t_k)` (m/s), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
     pub setpoint_rate: f64,
+    /// The admittance share: 0 (effort), 1 (set-point), `n ∈ (0, 1)` (blend).
+    pub weight: f64,
 }
 
-/// An arm command in joint space. Only the fields of `kind` are meaningful; the others are 0.
+/// An arm command in joint space. Only the fields of `kind` are meaningful; the others are 0 (but
+/// `weight`, as for `impadm_mass_command`): the drive's torque is
+/// `(1 − weight) · effort + weight · servo(setpoint, setpoint_rate)`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct impadm_arm_command {
-    /// Effort or set-point.
+    /// Effort, set-point or blend.
     pub kind: impadm_command_kind,
-    /// Joint torques (N m), for `IMPADM_COMMAND_EFFORT`.
+    /// Joint torques (N m), for `IMPADM_COMMAND_EFFORT` and `IMPADM_COMMAND_BLEND`.
     pub effort: [f64; 2],
-    /// `q_d(t_k)` (rad), for `IMPADM_COMMAND_SETPOINT`.
+    /// `q_d(t_k)` (rad), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
     pub setpoint: [f64; 2],
-    /// `q̇_d(t_k)` (rad/s), for `IMPADM_COMMAND_SETPOINT`.
+    /// `q̇_d(t_k)` (rad/s), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
     pub setpoint_rate: [f64; 2],
+    /// The admittance share: 0 (effort), 1 (set-point), `n ∈ (0, 1)` (blend).
+    pub weight: f64,
 }
 
 /// The parameters of a 1-DOF controller created without a scenario. Fill it with

@@ -21,6 +21,7 @@ fn mass_command() -> impadm_mass_command {
         effort: f64::NAN,
         setpoint: f64::NAN,
         setpoint_rate: f64::NAN,
+        weight: f64::NAN,
     }
 }
 
@@ -30,6 +31,7 @@ fn arm_command() -> impadm_arm_command {
         effort: [f64::NAN; 2],
         setpoint: [f64::NAN; 2],
         setpoint_rate: [f64::NAN; 2],
+        weight: f64::NAN,
     }
 }
 
@@ -76,7 +78,19 @@ fn every_controller_matches_the_core_controller_exactly() {
                             Command::Setpoint(sp) => {
                                 assert_eq!(c.kind, impadm_command_kind::IMPADM_COMMAND_SETPOINT);
                                 assert_eq!((c.setpoint, c.setpoint_rate), (sp.x, sp.v));
-                                assert_eq!(c.effort, 0.0);
+                                assert_eq!((c.effort, c.weight), (0.0, 1.0));
+                            }
+                            Command::Blend {
+                                effort,
+                                setpoint,
+                                weight,
+                            } => {
+                                assert_eq!(c.kind, impadm_command_kind::IMPADM_COMMAND_BLEND);
+                                assert_eq!(
+                                    (c.effort, c.setpoint, c.setpoint_rate, c.weight),
+                                    (effort, setpoint.x, setpoint.v, weight),
+                                    "{label} {k}"
+                                );
                             }
                         }
                         let mut duty = 0.0;
@@ -137,6 +151,16 @@ fn every_controller_matches_the_core_controller_exactly() {
                                 assert_eq!(c.kind, impadm_command_kind::IMPADM_COMMAND_SETPOINT);
                                 assert_eq!(c.setpoint, [sp.q[0], sp.q[1]], "{label} {k}");
                                 assert_eq!(c.setpoint_rate, [sp.q_dot[0], sp.q_dot[1]]);
+                            }
+                            Command::Blend {
+                                effort,
+                                setpoint,
+                                weight,
+                            } => {
+                                assert_eq!(c.kind, impadm_command_kind::IMPADM_COMMAND_BLEND);
+                                assert_eq!(c.effort, [effort[0], effort[1]], "{label} {k}");
+                                assert_eq!(c.setpoint, [setpoint.q[0], setpoint.q[1]]);
+                                assert_eq!(c.weight, weight);
                             }
                         }
                         for s in 0..10 {

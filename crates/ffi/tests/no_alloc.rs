@@ -20,7 +20,10 @@ const SAMPLES: usize = 20_000;
 fn check(label: &str, seen: &Seen, info: &allocation_counter::AllocationInfo, fixed_duty: bool) {
     assert_eq!(info.count_total, 0, "{label}: {info:?}");
     assert!(seen.final_position.is_finite(), "{label}: {seen:?}");
-    let hybrid = !label.ends_with("impedance") && !label.ends_with("admittance");
+    // (Averaged control blends the laws at every sample: it never switches.)
+    let hybrid = !label.ends_with("impedance")
+        && !label.ends_with("admittance")
+        && !label.contains("averaged");
     if hybrid && seen.duty_max < 1.0 {
         // At least one impedance → admittance switch and back per switching period.
         assert!(seen.switches >= SAMPLES / 20, "{label}: {seen:?}");
@@ -134,6 +137,7 @@ fn an_error_path_allocates_and_the_next_success_does_not() {
         effort: 0.0,
         setpoint: 0.0,
         setpoint_rate: 0.0,
+        weight: 0.0,
     };
     let null = std::ptr::null();
     // SAFETY (all): a live handle, valid pointers.

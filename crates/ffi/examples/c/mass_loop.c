@@ -46,7 +46,8 @@ static double drive(impadm_controller *h, const impadm_mass_command *c, double t
     double f = 0.0;
     impadm_status s = impadm_mass_servo_force(h, t, t_k, x, v, c->setpoint, c->setpoint_rate, &f);
     if (s != IMPADM_OK) die("impadm_mass_servo_force", s);
-    return f;
+    /* A set-point has weight 1 and effort 0; averaged control blends the two. */
+    return (1.0 - c->weight) * c->effort + c->weight * f;
 }
 
 static void deriv(const robot *r, impadm_controller *h, const impadm_mass_command *c, double t,

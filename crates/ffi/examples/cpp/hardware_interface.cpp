@@ -155,7 +155,10 @@ class MassHardwareInterface {
   return_type write(double /*time*/) {
     const impadm_mass_command c = command_;
     drive_.step(period_, [&](double t, double t_k, double x, double v) {
-      return c.kind == IMPADM_COMMAND_EFFORT ? c.effort : controller_.servo_force(t, t_k, x, v, c);
+      // A set-point has weight 1 and effort 0; averaged control blends the two.
+      return c.kind == IMPADM_COMMAND_EFFORT
+                 ? c.effort
+                 : (1.0 - c.weight) * c.effort + c.weight * controller_.servo_force(t, t_k, x, v, c);
     });
     return return_type::OK;
   }

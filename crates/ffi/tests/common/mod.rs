@@ -28,6 +28,10 @@ pub fn controllers(plant: &str) -> Vec<(String, String)> {
         ("admittance", "kind = \"admittance\"".to_string()),
         ("hybrid n=0.6", "kind = \"hybrid\"\nduty = 0.6".to_string()),
         (
+            "averaged n=0.6",
+            "kind = \"averaged\"\nduty = 0.6".to_string(),
+        ),
+        (
             "hybrid n=1 reset",
             "kind = \"hybrid\"\nduty = 1.0\nfull_duty = \"reset\"".to_string(),
         ),
@@ -184,6 +188,7 @@ pub fn mass_loop(
             effort: 0.0,
             setpoint: 0.0,
             setpoint_rate: 0.0,
+            weight: 0.0,
         };
         let mut status = IMPADM_OK;
         time(&mut || {
@@ -199,6 +204,14 @@ pub fn mass_loop(
                 x: c.setpoint,
                 v: c.setpoint_rate,
             }),
+            impadm_command_kind::IMPADM_COMMAND_BLEND => Command::Blend {
+                effort: c.effort,
+                setpoint: MassSetpoint {
+                    x: c.setpoint,
+                    v: c.setpoint_rate,
+                },
+                weight: c.weight,
+            },
         };
         for s in 0..timing.substeps {
             let ts = t + f64::from(s) * step;
@@ -236,6 +249,7 @@ pub fn arm_loop(
             effort: [0.0; 2],
             setpoint: [0.0; 2],
             setpoint_rate: [0.0; 2],
+            weight: 0.0,
         };
         let mut status = IMPADM_OK;
         time(&mut || {
@@ -260,6 +274,14 @@ pub fn arm_loop(
                 q: Vector2::from(c.setpoint),
                 q_dot: Vector2::from(c.setpoint_rate),
             }),
+            impadm_command_kind::IMPADM_COMMAND_BLEND => Command::Blend {
+                effort: Vector2::from(c.effort),
+                setpoint: ArmSetpoint {
+                    q: Vector2::from(c.setpoint),
+                    q_dot: Vector2::from(c.setpoint_rate),
+                },
+                weight: c.weight,
+            },
         };
         for s in 0..timing.substeps {
             let ts = t + f64::from(s) * step;
