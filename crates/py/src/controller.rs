@@ -1,0 +1,475 @@
+//! `impadm.Controller`: a scenario's controller for a user's own loop (measurements in, command
+//! out), and `impadm.Command`, what it returns. The objects are the core's: the same
+//! `AnyController` the simulator runs, and the plant's effort function for `drive`.
+
+use crate::input::{self, type_name};
+use crate::{ControlError, ScenarioError};
+use impadm::arm::{ArmIo, ArmKinematics, ArmLaws, ArmPlant, ArmSetpoint, Wall};
+use impadm::control::{AnyController, ControlError as CoreControlError, Controller as _, Phase};
+use impadm::error::FaultReason;
+use impadm::mass::{MassIo, MassKinematics, MassLaws, MassPlant, MassSetpoint};
+use impadm::plant::{Command, Input, IoCommand, Plant};
+use impadm::policy::Policy;
+use impadm::profile::{CommandProfile, Ref1};
+use impadm_scenario::Setup;
+use nalgebra::{Vector2, Vector4};
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+#[allow(clippy::large_enum_variant)] // one per Python object
+enum Inner {
+    Mass {
+        controller: AnyController<MassLaws, MassIo>,
+        plant: MassPlant,
+        command: CommandProfile,
+    },
+    Arm {
+        controller: AnyController<ArmLaws, ArmIo>,
+        plant: ArmPlant,
+        command: CommandProfile,
+        wall: Wall,
+    },
+}
+
+/// Controller(scenario, run=None, *, set=None)
+///
+/// The controller of one run of a scenario (any kind and policy: impedance, admittance, hybrid
+/// with a fixed duty, a map, a network or an estimated map, under the supervisor or not) for the
+/// scenario's plant, to call once per sample T in your own loop. `run` is a run's name or index
+/// (default: the first run).
+///
+/// Per sample, call `update(t, position, velocity, force, reference=None)` with the measured
+/// kinematics and the MEASURED force (apply your sensor's delay and noise yourself); it returns
+/// a Command, which the drive applies over the sample: `drive(cmd, t, t_k, position, velocity)`
+/// gives the drive's force/torque at any time t inside it (the core's effort function).
+#[pyclass(module = "impadm._impadm")]
+pub struct Controller {
+    inner: Inner,
+    #[pyo3(get)]
+    name: String,
+    #[pyo3(get)]
+    sample_period: f64,
+}
+
+/// What a controller asks of the drive for one sample.
+///
+/// `kind` is "effort" (impedance: `effort` is the force in N for the mass, the joint torques in
+/// N m as ndarray(2) for the arm, held over the sample) or "setpoint" (admittance: `position`,
+/// `velocity` are the set-point at t_k, x_d and ẋ_d for the mass, q_d and q̇_d as ndarray(2) for
+/// the arm, followed by the drive's servo with a first-order hold). The other fields are None.
+#[pyclass(module = "impadm._impadm", name = "Command", frozen)]
+pub struct PyCommand {
+    cmd: Cmd,
+}
+
+#[derive(Clone, Copy)]
+enum Cmd {
+    Mass(IoCommand<MassIo>),
+    Arm(IoCommand<ArmIo>),
+}
+
+fn vec2<'py>(py: Python<'py>, v: Vector2<f64>) -> Bound<'py, PyAny> {
+    PyArray1::from_slice(py, v.as_slice()).into_any()
+}
+
+#[pymethods]
+impl PyCommand {
+    /// "effort" or "setpoint".
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.cmd {
+            Cmd::Mass(Command::Effort(_)) | Cmd::Arm(Command::Effort(_)) => "effort",
+            _ => "setpoint",
+        }
+    }
+
+    /// The force (N, mass) or joint torques (N m, ndarray(2), arm); None for a set-point.
+    #[getter]
+    fn effort<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        Ok(match self.cmd {
+            Cmd::Mass(Command::Effort(f)) => Some(f.into_pyobject(py)?.into_any()),
+            Cmd::Arm(Command::Effort(tau)) => Some(vec2(py, tau)),
+            _ => None,
+        })
+    }
+
+    /// The set-point at t_k: x_d (m, mass) or q_d (rad, ndarray(2), arm); None for an effort.
+    #[getter]
+    fn position<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        Ok(match self.cmd {
+            Cmd::Mass(Command::Setpoint(sp)) => Some(sp.x.into_pyobject(py)?.into_any()),
+            Cmd::Arm(Command::Setpoint(sp)) => Some(vec2(py, sp.q)),
+            _ => None,
+        })
+    }
+
+    /// The set-point's rate at t_k: ẋ_d (m/s, mass) or q̇_d (rad/s, ndarray(2), arm); None for
+    /// an effort.
+    #[getter]
+    fn velocity<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        Ok(match self.cmd {
+            Cmd::Mass(Command::Setpoint(sp)) => Some(sp.v.into_pyobject(py)?.into_any()),
+            Cmd::Arm(Command::Setpoint(sp)) => Some(vec2(py, sp.q_dot)),
+            _ => None,
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        match self.cmd {
+            Cmd::Mass(Command::Effort(f)) => format!("Command(kind='effort', effort={f})"),
+            Cmd::Mass(Command::Setpoint(MassSetpoint { x, v })) => {
+                format!("Command(kind='setpoint', position={x}, velocity={v})")
+            }
+            Cmd::Arm(Command::Effort(t)) => {
+                format!("Command(kind='effort', effort=[{}, {}])", t[0], t[1])
+            }
+            Cmd::Arm(Command::Setpoint(ArmSetpoint { q, q_dot })) => format!(
+                "Command(kind='setpoint', position=[{}, {}], velocity=[{}, {}])",
+                q[0], q[1], q_dot[0], q_dot[1]
+            ),
+        }
+    }
+}
+
+/// A finite float argument `name` of `method`.
+fn scalar(v: &Bound<'_, PyAny>, method: &str, name: &str, plant: &str) -> PyResult<f64> {
+    let x: f64 = v.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{method}: {name} must be a float for the {plant} plant, got {} {}",
+            type_name(v),
+            v.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+        ))
+    })?;
+    finite(x, method, name)
+}
+
+fn finite(x: f64, method: &str, name: &str) -> PyResult<f64> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{method}: {name} = {x} is not finite"
+        )))
+    }
+}
+
+/// A 2-vector argument `name`: any sequence or ndarray of two finite floats.
+fn pair(v: &Bound<'_, PyAny>, method: &str, name: &str, what: &str) -> PyResult<Vector2<f64>> {
+    let got = if let Ok(a) = v.extract::<PyReadonlyArray1<'_, f64>>() {
+        let s = a
+            .as_slice()
+            .ok()
+            .filter(|s| s.len() == 2)
+            .map(|s| [s[0], s[1]]);
+        s.ok_or_else(|| format!("an array of shape ({},)", a.len().unwrap_or(0)))
+    } else if let Ok(a) = v.extract::<[f64; 2]>() {
+        Ok(a)
+    } else {
+        let shape = v
+            .getattr("shape")
+            .ok()
+            .and_then(|s| s.repr().ok())
+            .map(|s| format!("{} of shape {s}", type_name(v)));
+        Err(shape.unwrap_or_else(|| {
+            format!(
+                "{} {}",
+                type_name(v),
+                v.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+            )
+        }))
+    };
+    match got {
+        Ok([a, b]) => Ok(Vector2::new(
+            finite(a, method, &format!("{name}[0]"))?,
+            finite(b, method, &format!("{name}[1]"))?,
+        )),
+        Err(g) => Err(PyValueError::new_err(format!(
+            "{method}: {name} must be {what} (2 floats, a sequence or ndarray of shape (2,)) for \
+             the arm plant, got {g}"
+        ))),
+    }
+}
+
+fn control_error(e: CoreControlError, t: f64) -> PyErr {
+    let reason = match e.reason {
+        FaultReason::Unreachable => "the set-point is outside the arm's reachable workspace",
+        FaultReason::Singular => "the set-point is at a singular configuration",
+    };
+    ControlError::new_err(format!(
+        "update at t = {t}: {reason} (position [{}, {}] m)",
+        e.position[0], e.position[1]
+    ))
+}
+
+/// The reference `(x0, v0, a0)` given to `update`, or the scenario's command at `t`.
+fn reference(r: Option<&Bound<'_, PyAny>>, command: &CommandProfile, t: f64) -> PyResult<Ref1> {
+    let Some(r) = r.filter(|r| !r.is_none()) else {
+        return Ok(command.eval(t));
+    };
+    let (pos, vel, acc): (f64, f64, f64) = r.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "update: reference must be None or a tuple (x0, v0, a0) of floats (m, m/s, m/s² \
+             along the wall normal), got {} {}",
+            type_name(r),
+            r.repr().map_or_else(|_| "?".into(), |s| s.to_string())
+        ))
+    })?;
+    Ok(Ref1 {
+        pos: finite(pos, "update", "reference[0]")?,
+        vel: finite(vel, "update", "reference[1]")?,
+        acc: finite(acc, "update", "reference[2]")?,
+    })
+}
+
+fn policy_of<L, I>(c: &AnyController<L, I>) -> Option<&Policy>
+where
+    I: impadm::plant::Interface,
+    L: impadm::control::SwitchedLaws<I>,
+{
+    match c {
+        AnyController::Hybrid(h) => Some(h.policy()),
+        _ => None,
+    }
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    #[pyo3(signature = (scenario, run=None, *, set=None))]
+    fn new(
+        scenario: &Bound<'_, PyAny>,
+        run: Option<&Bound<'_, PyAny>>,
+        set: Option<Vec<String>>,
+    ) -> PyResult<Self> {
+        let (scenario, _) = input::load(scenario, set)?;
+        let i = match run {
+            Some(r) => input::run_index(&scenario, r)?,
+            None => 0,
+        };
+        let run = &scenario.runs[i];
+        let invalid =
+            |e: impadm::ParamError| ScenarioError::new_err(format!("run \"{}\": {e}", run.name));
+        let (inner, sample_period) = match &run.setup {
+            Setup::Mass(s) => {
+                s.validate().map_err(invalid)?;
+                let controller =
+                    AnyController::new(s.laws(), &run.controller, &s.sim.timing, "x, ẋ, F̃")
+                        .map_err(invalid)?;
+                let inner = Inner::Mass {
+                    controller,
+                    plant: s.plant(),
+                    command: s.command.clone(),
+                };
+                (inner, s.sim.timing.sample_period)
+            }
+            Setup::Arm(s) => {
+                s.validate().map_err(invalid)?;
+                let controller = AnyController::new(
+                    s.laws(),
+                    &run.controller,
+                    &s.sim.timing,
+                    "x, ẋ, F_x, y, ẏ, F_y",
+                )
+                .map_err(invalid)?;
+                let inner = Inner::Arm {
+                    controller,
+                    plant: s.plant(),
+                    command: s.command.clone(),
+                    wall: s.wall(),
+                };
+                (inner, s.sim.timing.sample_period)
+            }
+        };
+        Ok(Self {
+            inner,
+            name: run.name.clone(),
+            sample_period,
+        })
+    }
+
+    /// "mass" or "arm".
+    #[getter]
+    fn plant(&self) -> &'static str {
+        match self.inner {
+            Inner::Mass { .. } => "mass",
+            Inner::Arm { .. } => "arm",
+        }
+    }
+
+    /// Returns to the state before the first update (as at the start of a run).
+    fn reset(&mut self) {
+        match &mut self.inner {
+            Inner::Mass { controller, .. } => controller.reset(),
+            Inner::Arm { controller, .. } => controller.reset(),
+        }
+    }
+
+    /// update(t, position, velocity, force, reference=None) -> Command
+    ///
+    /// One sample: the measured kinematics and the MEASURED contact force at t (the caller
+    /// applies the sensor's delay and noise). Mass: position x (m), velocity ẋ (m/s), force F̃
+    /// (N) as floats. Arm: position q (rad), velocity q̇ (rad/s), force (F_x, F_y) (N, base
+    /// frame), each any sequence or ndarray of 2 floats. `reference` is None (the scenario's
+    /// command x_0, ẋ_0, ẍ_0 at t) or a tuple (x0, v0, a0) along the wall normal.
+    #[pyo3(signature = (t, position, velocity, force, reference=None))]
+    fn update(
+        &mut self,
+        t: f64,
+        position: &Bound<'_, PyAny>,
+        velocity: &Bound<'_, PyAny>,
+        force: &Bound<'_, PyAny>,
+        reference: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyCommand> {
+        let t = finite(t, "update", "t")?;
+        let cmd = match &mut self.inner {
+            Inner::Mass {
+                controller,
+                command,
+                ..
+            } => {
+                let input = Input {
+                    t,
+                    kin: MassKinematics {
+                        x: scalar(position, "update", "position", "mass")?,
+                        v: scalar(velocity, "update", "velocity", "mass")?,
+                    },
+                    force: scalar(force, "update", "force", "mass")?,
+                    reference: self::reference(reference, command, t)?,
+                };
+                Cmd::Mass(controller.update(&input).map_err(|e| control_error(e, t))?)
+            }
+            Inner::Arm {
+                controller,
+                plant,
+                command,
+                ..
+            } => {
+                let input = Input {
+                    t,
+                    kin: ArmKinematics {
+                        q: pair(position, "update", "position", "q")?,
+                        q_dot: pair(velocity, "update", "velocity", "q̇")?,
+                    },
+                    force: pair(force, "update", "force", "(F_x, F_y)")?,
+                    reference: plant.reference(self::reference(reference, command, t)?),
+                };
+                Cmd::Arm(controller.update(&input).map_err(|e| control_error(e, t))?)
+            }
+        };
+        Ok(PyCommand { cmd })
+    }
+
+    /// drive(cmd, t, t_k, position, velocity) -> float | ndarray
+    ///
+    /// The drive's force (mass, N) or joint torques (arm, ndarray(2), N m) at time t within the
+    /// sample that started at t_k, under `cmd` (a Command from `update`), at the plant's state:
+    /// the effort held, or the servo k_p (x_d + ẋ_d (t − t_k) − x) − k_v ẋ (the arm's joint
+    /// servo adds the model compensation Ĉ q̇ + Ĝ). This is the core's effort function, the one
+    /// the simulator evaluates at every RK4 stage.
+    fn drive<'py>(
+        &self,
+        py: Python<'py>,
+        cmd: &Bound<'py, PyAny>,
+        t: f64,
+        t_k: f64,
+        position: &Bound<'py, PyAny>,
+        velocity: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let c = cmd.cast::<PyCommand>().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "drive: cmd must be an impadm.Command returned by update, got {}",
+                type_name(cmd)
+            ))
+        })?;
+        match (&self.inner, c.get().cmd) {
+            (Inner::Mass { plant, .. }, Cmd::Mass(u)) => {
+                let x = scalar(position, "drive", "position", "mass")?;
+                let v = scalar(velocity, "drive", "velocity", "mass")?;
+                let f = plant.effort(t, &Vector2::new(x, v), &u, t_k);
+                Ok(f.into_pyobject(py)?.into_any())
+            }
+            (Inner::Arm { plant, .. }, Cmd::Arm(u)) => {
+                let q = pair(position, "drive", "position", "q")?;
+                let q_dot = pair(velocity, "drive", "velocity", "q̇")?;
+                let state = Vector4::new(q[0], q[1], q_dot[0], q_dot[1]);
+                Ok(vec2(py, plant.effort(t, &state, &u, t_k)))
+            }
+            _ => Err(PyValueError::new_err(format!(
+                "drive: cmd is a command of another plant than this {} controller's",
+                self.plant()
+            ))),
+        }
+    }
+
+    /// The duty cycle in effect at the last update (quantised): 0 for impedance, 1 for
+    /// admittance.
+    #[getter]
+    fn duty(&self) -> f64 {
+        match &self.inner {
+            Inner::Mass { controller, .. } => controller.duty(),
+            Inner::Arm { controller, .. } => controller.duty(),
+        }
+    }
+
+    /// The phase of the last update: "impedance" or "admittance".
+    #[getter]
+    fn phase(&self) -> &'static str {
+        let p = match &self.inner {
+            Inner::Mass { controller, .. } => controller.phase(),
+            Inner::Arm { controller, .. } => controller.phase(),
+        };
+        match p {
+            Phase::Impedance => "impedance",
+            Phase::Admittance => "admittance",
+        }
+    }
+
+    /// The online stiffness estimate of an estimated-map policy (also under the supervisor), as
+    /// a dict with `stiffness` (N/m), `stiffness_std` (N/m), `rest_position` (m) and `samples`;
+    /// None for other controllers.
+    #[getter]
+    fn estimate<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let policy = match &self.inner {
+            Inner::Mass { controller, .. } => policy_of(controller),
+            Inner::Arm { controller, .. } => policy_of(controller),
+        };
+        let Some(e) = policy.and_then(Policy::estimate) else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("stiffness", e.stiffness)?;
+        d.set_item("stiffness_std", e.stiffness_std)?;
+        d.set_item("rest_position", e.rest_position)?;
+        d.set_item("samples", e.samples)?;
+        Ok(Some(d))
+    }
+
+    /// The contact point p_c (m, ndarray(2), base frame) for the arm; 0.0 for the mass.
+    #[getter]
+    fn contact_point<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.inner {
+            Inner::Mass { .. } => Ok(0.0f64.into_pyobject(py)?.into_any()),
+            Inner::Arm { wall, .. } => Ok(vec2(py, wall.contact())),
+        }
+    }
+
+    /// The wall normal n̂ (ndarray(2), base frame) for the arm; 1.0 for the mass.
+    #[getter]
+    fn normal<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.inner {
+            Inner::Mass { .. } => Ok(1.0f64.into_pyobject(py)?.into_any()),
+            Inner::Arm { wall, .. } => Ok(vec2(py, wall.normal())),
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Controller(name={:?}, plant={:?}, sample_period={})",
+            self.name,
+            self.plant(),
+            self.sample_period
+        )
+    }
+}
