@@ -457,7 +457,7 @@ fn sweep(args: &Args, set: TrainingSet, normalise: bool) -> Result<()> {
     )?;
     let (out, csv_path) = sweep_paths(&json_path)?;
     let set = &ready(set, normalise)?;
-    let duties: Vec<f64> = (0..=20).map(|i| f64::from(i) / 20.0).collect();
+    let duties = impadm_scenario::evaluate::sweep_duties();
     let bar = progress(args.quiet, duties.len() * set.runs(), "runs");
     let evals: Vec<Evaluation> = duties
         .par_iter()
@@ -469,32 +469,15 @@ fn sweep(args: &Args, set: TrainingSet, normalise: bool) -> Result<()> {
         .collect::<Result<_, impadm::ParamError>>()
         .map_err(|e| anyhow!("{e}"))?;
     bar.finish_and_clear();
-    let (best_i, best) = evals
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.fitness.total_cmp(&b.1.fitness))
-        .expect("21 duties");
-    let s = set.steps.len();
-    let mut map_rows = Vec::new();
-    let mut costs = vec![None; set.runs()];
-    for (i, &k) in set.stiffness.iter().enumerate() {
-        let total = |e: &Evaluation| (0..s).map(|d| e.costs[i * s + d]).sum::<f64>();
-        let (j, e) = evals
-            .iter()
-            .enumerate()
-            .min_by(|a, b| total(a.1).total_cmp(&total(b.1)))
-            .expect("21 duties");
-        for d in 0..s {
-            costs[i * s + d] = e.finished[i * s + d].then_some(e.costs[i * s + d]);
-        }
-        map_rows.push((k, duties[j], total(e)));
-    }
-    let optimal = Evaluation::from_costs(set, &costs);
+    let swept = impadm_scenario::evaluate::fixed_sweep(set, duties, evals);
+    let (duties, evals, best_i) = (&swept.duties, &swept.evals, swept.best);
+    let best = &evals[best_i];
+    let (map_rows, optimal) = (&swept.map, &swept.optimal);
     let report = json!({
         "impadm_version": env!("CARGO_PKG_VERSION"),
         "policy_source": what.recorded,
         "training_set": crate::train::training_set_json(set),
-        "fixed": duties.iter().zip(&evals).map(|(n, e)| json!({"duty": n, "F": e.fitness, "R": e.rewards, "failed_runs": e.failures()})).collect::<Vec<_>>(),
+        "fixed": duties.iter().zip(evals.iter()).map(|(n, e)| json!({"duty": n, "F": e.fitness, "R": e.rewards, "failed_runs": e.failures()})).collect::<Vec<_>>(),
         "best_fixed": {"duty": duties[best_i], "F": best.fitness, "R": best.rewards},
         "per_stiffness_optimal": {
             "F": optimal.fitness,
@@ -504,7 +487,7 @@ fn sweep(args: &Args, set: TrainingSet, normalise: bool) -> Result<()> {
     });
     write(&out, &(serde_json::to_string_pretty(&report)? + "\n"))?;
     let mut csv_text = String::from("stiffness,duty,cost\n");
-    for (k, n, c) in &map_rows {
+    for (k, n, c) in map_rows {
         csv_text.push_str(&format!("{k},{n},{c:e}\n"));
     }
     write(&csv_path, &csv_text)?;
@@ -514,7 +497,7 @@ fn sweep(args: &Args, set: TrainingSet, normalise: bool) -> Result<()> {
             set.plant.name(),
             set.runs()
         );
-        for (n, e) in duties.iter().zip(&evals) {
+        for (n, e) in duties.iter().zip(evals.iter()) {
             let mark = if (n - duties[best_i]).abs() < 1e-12 {
                 "  <- best"
             } else {

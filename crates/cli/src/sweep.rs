@@ -1,26 +1,20 @@
 //! `impadm sweep`: a scenario over a grid of key values, in parallel; the cost of every point and,
 //! for a stiffness × duty grid, the optimal fixed duty per stiffness (thesis §4.3).
 
-mod grid;
 mod optimal;
 
 use crate::output::Staging;
 use anyhow::{Context, Result, anyhow, bail};
-use grid::{Axis, Grid};
-use impadm::control::ControllerSpec;
-use impadm::policy::Policy;
-use impadm::sim::Outcome;
-use impadm_scenario::{Override, Scenario, Setup, load_str_at};
+use impadm_scenario::sweep::Optimum;
+use impadm_scenario::sweep::{
+    Axis, Grid, PointResult, check_duty_axis, run_names, run_point, stiffness_duty,
+};
+use impadm_scenario::{Override, Scenario, load_str_at};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
-use optimal::{CostMap, Optimum, ascending};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// The grid keys that make a stiffness × duty grid.
-const STIFFNESS: &str = "environment.stiffness";
-const DUTY: &str = "controller.duty";
 
 /// Arguments of `impadm sweep`.
 #[derive(clap::Args, Debug)]
@@ -53,53 +47,6 @@ pub struct Args {
     /// (docs/SCENARIO.md, "Limits").
     #[arg(long)]
     pub allow_large: bool,
-}
-
-/// One grid point's result.
-struct PointResult {
-    /// Each run's outcome, in scenario order.
-    outcomes: Vec<Outcome>,
-}
-
-impl PointResult {
-    /// Whether every run finished.
-    fn stable(&self) -> bool {
-        self.outcomes.iter().all(|o| o.stable() && o.cost.is_some())
-    }
-
-    /// The worst of the runs' labels (converged < oscillating < diverging < diverged < failed).
-    fn label(&self) -> impadm::RunLabel {
-        self.outcomes
-            .iter()
-            .map(|o| o.label)
-            .max()
-            .unwrap_or(impadm::RunLabel::Converged)
-    }
-
-    /// `J` summed over the runs in scenario order, `+∞` if any run did not finish.
-    fn cost(&self) -> f64 {
-        if self.stable() {
-            self.outcomes.iter().filter_map(|o| o.cost).sum()
-        } else {
-            f64::INFINITY
-        }
-    }
-}
-
-/// Runs every run of one point with no observer.
-fn run_point(scenario: &Scenario) -> Result<PointResult> {
-    let outcomes = scenario
-        .runs
-        .iter()
-        .map(|run| {
-            let outcome = match &run.setup {
-                Setup::Mass(s) => s.run_spec(&run.controller, &mut ()),
-                Setup::Arm(s) => s.run_spec(&run.controller, &mut ()),
-            };
-            outcome.with_context(|| format!("run \"{}\"", run.name))
-        })
-        .collect::<Result<_>>()?;
-    Ok(PointResult { outcomes })
 }
 
 pub fn run(args: &Args) -> Result<()> {
@@ -312,76 +259,6 @@ pub fn run_counted(args: &Args, counter: Option<&ProgressBar>) -> Result<()> {
         println!("wrote {}", done.dir.display());
     }
     Ok(())
-}
-
-/// A duty axis must reach every run: a pure controller would ignore the duty silently.
-fn check_duty_axis(grid: &Grid, first: &Scenario) -> Result<()> {
-    for a in &grid.axes {
-        let (path, one_run) = a.path();
-        if one_run || path != ["controller", "duty"] {
-            continue;
-        }
-        for r in &first.runs {
-            if !matches!(r.controller, ControllerSpec::Hybrid(Policy::Fixed(_))) {
-                bail!(
-                    "--grid {}: run \"{}\" is {}, not a hybrid with a fixed duty, so the duty would have no effect",
-                    a.arg,
-                    r.name,
-                    r.controller.label()
-                );
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The runs' names, as in the first point; `run<i>` if they change across the grid (a run
-/// named after its controller).
-fn run_names(points: &[Scenario]) -> Vec<String> {
-    let names: Vec<String> = points[0].runs.iter().map(|r| r.name.clone()).collect();
-    let same = points.iter().all(|p| {
-        p.runs.len() == names.len() && p.runs.iter().zip(&names).all(|(r, n)| &r.name == n)
-    });
-    if same {
-        names
-    } else {
-        (0..names.len()).map(|i| format!("run{i}")).collect()
-    }
-}
-
-/// The cost map and its optimum, if the grid is exactly stiffness × duty with numbers.
-fn stiffness_duty(
-    grid: &Grid,
-    results: &[PointResult],
-) -> Option<(CostMap, Vec<Optimum>, Vec<f64>)> {
-    if grid.axes.len() != 2 {
-        return None;
-    }
-    let find = |key: &str| grid.axes.iter().position(|a| a.key == key);
-    let (ak, an) = (find(STIFFNESS)?, find(DUTY)?);
-    let (ks, ns) = (grid.axes[ak].numbers()?, grid.axes[an].numbers()?);
-    let (ok, on) = (ascending(&ks), ascending(&ns));
-    // rank[i] = position of value i in ascending order
-    let rank = |order: &[usize]| {
-        let mut r = vec![0; order.len()];
-        for (pos, &i) in order.iter().enumerate() {
-            r[i] = pos;
-        }
-        r
-    };
-    let (rk, rn) = (rank(&ok), rank(&on));
-    let mut cost = vec![vec![f64::INFINITY; ks.len()]; ns.len()];
-    for (i, r) in results.iter().enumerate() {
-        let c = grid.coords(i);
-        cost[rn[c[an]]][rk[c[ak]]] = r.cost();
-    }
-    let map = CostMap {
-        stiffness: ok.iter().map(|&i| ks[i]).collect(),
-        duty: on.iter().map(|&i| ns[i]).collect(),
-        cost,
-    };
-    let (rows, none) = map.optimal();
-    Some((map, rows, none))
 }
 
 /// A number for the CSV: shortest round-trip form, `inf` for a diverged run.

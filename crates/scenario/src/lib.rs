@@ -22,10 +22,12 @@
 mod adaptive;
 mod doc;
 mod error;
+pub mod evaluate;
 mod load;
 mod overrides;
 mod resolve;
 pub mod stability;
+pub mod sweep;
 pub mod train;
 pub mod weights;
 

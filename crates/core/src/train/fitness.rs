@@ -129,6 +129,19 @@ pub fn simulate_set_observed(
     candidate: &Candidate,
     done: &dyn Fn(),
 ) -> Result<Vec<Outcome>, ParamError> {
+    check_set(set, candidate)?;
+    set.run_specs()
+        .map(|r| {
+            let outcome = simulate_run(set, candidate, &r);
+            done();
+            outcome
+        })
+        .collect()
+}
+
+/// Checks `set` and that `candidate` fits its plant (a network's input count): what
+/// [`simulate_set`] checks before its runs.
+pub fn check_set(set: &TrainingSet, candidate: &Candidate) -> Result<(), ParamError> {
     set.validate()?;
     if let Candidate::Neural(n) = candidate
         && n.inputs() != set.plant.inputs()
@@ -143,23 +156,28 @@ pub fn simulate_set_observed(
             ),
         ));
     }
-    set.run_specs()
-        .map(|r| {
-            let spec = candidate.spec(r.stiffness);
-            let outcome = match &set.plant {
-                PlantTemplate::Mass(_) => set
-                    .mass_setup(&r)
-                    .expect("mass plant")
-                    .run_spec(&spec, &mut ()),
-                PlantTemplate::Arm(_) => set
-                    .arm_setup(&r)
-                    .expect("arm plant")
-                    .run_spec(&spec, &mut ()),
-            };
-            done();
-            outcome
-        })
-        .collect()
+    Ok(())
+}
+
+/// Runs `candidate` on run `r` of `set` with the scalar simulator, as [`simulate_set`] runs each
+/// (a caller that runs them one by one, e.g. to be interrupted between runs, checks the set with
+/// [`check_set`] first).
+pub fn simulate_run(
+    set: &TrainingSet,
+    candidate: &Candidate,
+    r: &super::set::RunSpec,
+) -> Result<Outcome, ParamError> {
+    let spec = candidate.spec(r.stiffness);
+    match &set.plant {
+        PlantTemplate::Mass(_) => set
+            .mass_setup(r)
+            .expect("mass plant")
+            .run_spec(&spec, &mut ()),
+        PlantTemplate::Arm(_) => set
+            .arm_setup(r)
+            .expect("arm plant")
+            .run_spec(&spec, &mut ()),
+    }
 }
 
 /// The fitness of `candidate` on `set` with the scalar simulator (the reference).

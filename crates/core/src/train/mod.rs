@@ -20,7 +20,10 @@ pub mod optim;
 pub mod set;
 pub mod simd;
 
-pub use fitness::{Candidate, Evaluation, evaluate_reference, simulate_set, simulate_set_observed};
+pub use fitness::{
+    Candidate, Evaluation, check_set, evaluate_reference, simulate_run, simulate_set,
+    simulate_set_observed,
+};
 pub use heldout::{HeldOut, HeldOutResult, Spread, StiffnessResult, Wins};
 pub use kernel::BatchFitness;
 pub use set::{PlantTemplate, RunSpec, TrainingSet};

@@ -1,7 +1,7 @@
 //! Grid axes `KEY=START:STOP:STEP` (inclusive) or `KEY=v1,v2,…`, and the product grid they span.
 
+use crate::{Override, ScenarioError};
 use anyhow::{Result, anyhow, bail};
-use impadm_scenario::{Override, ScenarioError};
 use toml::Value;
 
 /// At most this many points in a grid (a typo in a step should fail, not fill the memory).
@@ -69,7 +69,8 @@ impl Axis {
         })
     }
 
-    /// Number of values.
+    /// Number of values (never 0: `parse` refuses an empty axis).
+    #[allow(clippy::len_without_is_empty)]
     pub fn len(&self) -> usize {
         self.values.len()
     }
@@ -251,7 +252,8 @@ impl Grid {
         Ok(Self { axes })
     }
 
-    /// Number of points.
+    /// Number of points (never 0: `new` refuses an empty grid).
+    #[allow(clippy::len_without_is_empty)]
     pub fn len(&self) -> usize {
         self.axes.iter().map(Axis::len).product()
     }
