@@ -3,7 +3,7 @@
 //! `impadm simulate --set`).
 
 use crate::ScenarioError;
-use impadm_scenario::{Override, Scenario, load_file, load_str_at};
+use impadm_scenario::{Override, Scenario, load_str_at};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -21,43 +21,74 @@ pub enum Source {
 /// Loads `scenario` with `set` overrides. Scenario errors raise `impadm.ScenarioError` with the
 /// message the CLI prints (for a file: `in scenario PATH: …`).
 pub fn load(scenario: &Bound<'_, PyAny>, set: Option<Vec<String>>) -> PyResult<(Scenario, Source)> {
-    let overrides = set
-        .unwrap_or_default()
-        .iter()
-        .map(|s| Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| ScenarioError::new_err(e.to_string()))?;
-    let (text, base, source) = text_of(scenario)?;
-    let loaded = match &source {
-        Source::File(path) => load_file(path, &overrides)
-            .map_err(|e| ScenarioError::new_err(format!("in scenario {}: {e}", path.display())))?,
-        Source::Text => load_str_at(&text, &overrides, &base)
-            .map_err(|e| ScenarioError::new_err(e.to_string()))?,
-    };
+    let overrides = overrides(set)?;
+    let text = text_of(scenario)?;
+    let loaded = load_text(&text, &overrides)?;
     if loaded.runs.is_empty() {
         return Err(ScenarioError::new_err("the scenario has no runs"));
     }
-    Ok((loaded, source))
+    Ok((loaded, text.source))
 }
 
-/// The scenario's TOML text (empty for a file, which `load_file` reads), the folder its file
-/// names are relative to, and its source.
-fn text_of(scenario: &Bound<'_, PyAny>) -> PyResult<(String, PathBuf, Source)> {
+/// `set` as overrides (`"key=value"`, as `--set`).
+pub fn overrides(set: Option<Vec<String>>) -> PyResult<Vec<Override>> {
+    set.unwrap_or_default()
+        .iter()
+        .map(|s| Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| ScenarioError::new_err(e.to_string()))
+}
+
+/// Loads a scenario's text with overrides (the CLI's `load_file` for a file).
+pub fn load_text(text: &Text, overrides: &[Override]) -> PyResult<Scenario> {
+    load_str_at(&text.text, overrides, &text.base)
+        .map_err(|e| ScenarioError::new_err(format!("{}{e}", text.context())))
+}
+
+/// A scenario's TOML text, the folder its file names are relative to, and where it came from.
+pub struct Text {
+    /// The TOML.
+    pub text: String,
+    /// The folder of relative file names.
+    pub base: PathBuf,
+    /// Where it came from.
+    pub source: Source,
+}
+
+impl Text {
+    /// `in scenario PATH: ` for a file, as the CLI's messages begin; empty otherwise.
+    pub fn context(&self) -> String {
+        match &self.source {
+            Source::File(p) => format!("in scenario {}: ", p.display()),
+            Source::Text => String::new(),
+        }
+    }
+}
+
+/// The scenario's TOML text (a file's is read), its base folder and its source.
+pub fn text_of(scenario: &Bound<'_, PyAny>) -> PyResult<Text> {
     let cwd = PathBuf::from(".");
     if let Ok(d) = scenario.cast::<PyDict>() {
         let table = table_of(d, "")?;
         let text = toml::to_string(&table)
             .map_err(|e| ScenarioError::new_err(format!("cannot write the dict as TOML: {e}")))?;
-        return Ok((text, cwd, Source::Text));
+        return Ok(Text {
+            text,
+            base: cwd,
+            source: Source::Text,
+        });
     }
     if let Ok(s) = scenario.cast::<PyString>() {
         let s: String = s.extract()?;
-        let s = s.as_str();
         // A one-line string naming a file (or ending in .toml) is a path; anything else is TOML.
-        if !s.contains('\n') && (Path::new(s).is_file() || s.trim_end().ends_with(".toml")) {
+        if !s.contains('\n') && (Path::new(&s).is_file() || s.trim_end().ends_with(".toml")) {
             return file(PathBuf::from(s));
         }
-        return Ok((s.to_string(), cwd, Source::Text));
+        return Ok(Text {
+            text: s,
+            base: cwd,
+            source: Source::Text,
+        });
     }
     // os.PathLike (pathlib.Path)
     if scenario.hasattr("__fspath__")? {
@@ -70,15 +101,21 @@ fn text_of(scenario: &Bound<'_, PyAny>) -> PyResult<(String, PathBuf, Source)> {
     )))
 }
 
-fn file(path: PathBuf) -> PyResult<(String, PathBuf, Source)> {
+fn file(path: PathBuf) -> PyResult<Text> {
     if !path.is_file() {
         return Err(ScenarioError::new_err(format!(
             "cannot read scenario {}: no such file",
             path.display()
         )));
     }
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| ScenarioError::new_err(format!("cannot read {}: {e}", path.display())))?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    Ok((String::new(), base, Source::File(path)))
+    Ok(Text {
+        text,
+        base,
+        source: Source::File(path),
+    })
 }
 
 /// The Python type's name of `v`, for messages.

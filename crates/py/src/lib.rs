@@ -12,8 +12,11 @@
 #![allow(unsafe_code)]
 
 mod controller;
+mod evaluate;
 mod input;
 mod simulate;
+mod sweep;
+mod threads;
 
 use pyo3::prelude::*;
 use pyo3::types::PyList;
@@ -72,6 +75,8 @@ fn _impadm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(resolve, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_class::<simulate::SimResult>()?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<controller::PyCommand>()?;

@@ -26,8 +26,10 @@ from ._impadm import (
     Result,
     ScenarioError,
     __version__,
+    evaluate,
     resolve,
     simulate,
+    sweep,
 )
 
 __all__ = [
@@ -37,6 +39,8 @@ __all__ = [
     "Result",
     "ScenarioError",
     "__version__",
+    "evaluate",
     "resolve",
     "simulate",
+    "sweep",
 ]

@@ -1,0 +1,149 @@
+"""Type stubs of the native module impadm._impadm (see docs/PYTHON.md)."""
+
+import os
+from typing import Any, Callable, Literal, Mapping, Optional, Sequence, Tuple, Union, overload
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+#: A scenario: a path to a .toml file, TOML text, or a dict with the same keys (docs/SCENARIO.md).
+Scenario = Union[str, os.PathLike[str], Mapping[str, Any]]
+#: `progress(done, total)`, called between chunks of work.
+Progress = Callable[[int, int], Any]
+FloatArray = npt.NDArray[np.float64]
+Vector2 = Union[Sequence[float], FloatArray]
+
+class ScenarioError(ValueError):
+    """A scenario or override that does not load; the message names the key and the value."""
+
+class ControlError(RuntimeError):
+    """A control law could not compute a command (an IK target out of reach, a singularity)."""
+
+def resolve(scenario: Scenario, set: Optional[Sequence[str]] = None) -> list[dict[str, Any]]:
+    """The runs with every value they use (the CLI's scenario.resolved.toml), each with its name."""
+
+class Result:
+    """One simulated run: its cost, label and trace (one entry per controller sample)."""
+
+    name: str
+    controller: str
+    plant: Literal["mass", "arm"]
+    cost: Optional[float]
+    label: Literal["converged", "oscillating", "diverging", "diverged", "failed"]
+    status: Literal["finished", "diverged", "failed"]
+    failure: Optional[str]
+    max_abs_error: float
+    final_error: float
+    t: FloatArray
+    position: FloatArray
+    reference: FloatArray
+    command: FloatArray
+    force: FloatArray
+    true_force: FloatArray
+    effort: FloatArray
+    duty: FloatArray
+    phase: npt.NDArray[np.int8]
+    state: FloatArray
+
+@overload
+def simulate(
+    scenario: Scenario,
+    run: None = None,
+    *,
+    set: Optional[Sequence[str]] = None,
+    progress: Optional[Progress] = None,
+) -> list[Result]: ...
+@overload
+def simulate(
+    scenario: Scenario,
+    run: Union[str, int],
+    *,
+    set: Optional[Sequence[str]] = None,
+    progress: Optional[Progress] = None,
+) -> Result: ...
+def sweep(
+    scenario: Scenario,
+    grid: Union[Mapping[str, Union[str, Sequence[Any], FloatArray]], Sequence[str]],
+    *,
+    set: Optional[Sequence[str]] = None,
+    threads: Optional[int] = None,
+    progress: Optional[Progress] = None,
+) -> dict[str, Any]:
+    """The scenario over a grid of key values (impadm sweep): points, cost map, optimal n."""
+
+def evaluate(
+    policy: Union[str, os.PathLike[str], None] = None,
+    *,
+    duty: Optional[float] = None,
+    sweep: bool = False,
+    config: Optional[Scenario] = None,
+    stiffness: Optional[Sequence[float]] = None,
+    plant: Optional[Literal["mass", "arm"]] = None,
+    threads: Optional[int] = None,
+    progress: Optional[Progress] = None,
+) -> dict[str, Any]:
+    """A policy on a training set (impadm evaluate): F, R_fwd, R_bwd and every run's J."""
+
+class Command:
+    """What the controller asks of the drive for one sample."""
+
+    @property
+    def kind(self) -> Literal["effort", "setpoint"]: ...
+    @property
+    def effort(self) -> Union[float, FloatArray, None]: ...
+    @property
+    def position(self) -> Union[float, FloatArray, None]: ...
+    @property
+    def velocity(self) -> Union[float, FloatArray, None]: ...
+
+class Controller:
+    """A scenario run's controller for your own loop: measurements in, command out."""
+
+    name: str
+    sample_period: float
+    def __init__(
+        self,
+        scenario: Scenario,
+        run: Union[str, int, None] = None,
+        *,
+        set: Optional[Sequence[str]] = None,
+    ) -> None: ...
+    @property
+    def plant(self) -> Literal["mass", "arm"]: ...
+    def reset(self) -> None: ...
+    @overload
+    def update(
+        self,
+        t: float,
+        position: float,
+        velocity: float,
+        force: float,
+        reference: Optional[Tuple[float, float, float]] = None,
+    ) -> Command: ...
+    @overload
+    def update(
+        self,
+        t: float,
+        position: Vector2,
+        velocity: Vector2,
+        force: Vector2,
+        reference: Optional[Tuple[float, float, float]] = None,
+    ) -> Command: ...
+    @overload
+    def drive(self, cmd: Command, t: float, t_k: float, position: float, velocity: float) -> float: ...
+    @overload
+    def drive(
+        self, cmd: Command, t: float, t_k: float, position: Vector2, velocity: Vector2
+    ) -> FloatArray: ...
+    @property
+    def duty(self) -> float: ...
+    @property
+    def phase(self) -> Literal["impedance", "admittance"]: ...
+    @property
+    def estimate(self) -> Optional[dict[str, float]]: ...
+    @property
+    def contact_point(self) -> Union[float, FloatArray]: ...
+    @property
+    def normal(self) -> Union[float, FloatArray]: ...
