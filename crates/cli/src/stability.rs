@@ -3,10 +3,10 @@
 
 use crate::output::Staging;
 use anyhow::{Context, Result, bail};
-use impadm::stability::{Duties, arm_rho_grid_observed, max_stable_in, rho_grid_observed};
 use impadm_plot::{Figure, Heatmap, Panel, Series, save_figure, save_heatmap};
-use impadm_scenario::stability::{DutyGrid, StabilityConfig, load_stability_file};
-use impadm_scenario::{PlantKind, Setup};
+use impadm_scenario::PlantKind;
+use impadm_scenario::stability::rows::{Block, Row, blocks, compute, extra_columns, max_stable};
+use impadm_scenario::stability::{StabilityConfig, load_stability_file};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -34,51 +34,6 @@ pub struct Args {
     /// (docs/SCENARIO.md, "Limits").
     #[arg(long)]
     pub allow_large: bool,
-}
-
-/// One grid point, for either plant.
-#[derive(Debug, Clone, PartialEq)]
-struct Row {
-    period: f64,
-    delay: f64,
-    stiffness: f64,
-    duty: f64,
-    rho: f64,
-    /// The plant's extra columns (see [`extra_columns`]).
-    extra: Vec<f64>,
-    /// Whether the arm's fixed-point iteration converged (always, for the exact map).
-    converged: bool,
-}
-
-impl Row {
-    /// Stable: `ρ < 1` about a linearisation point that was found. A point whose fixed-point
-    /// iteration did not converge is not called stable, whatever its `ρ`.
-    fn stable(&self) -> bool {
-        self.converged && self.rho < 1.0
-    }
-
-    /// `ρ` as the stability verdict reads it: infinite where the point is not known stable
-    /// by convergence.
-    fn verdict_rho(&self) -> f64 {
-        if self.converged {
-            self.rho
-        } else {
-            f64::INFINITY
-        }
-    }
-}
-
-/// The columns after `period,delay,stiffness,duty,rho`.
-fn extra_columns(plant: PlantKind) -> &'static [&'static str] {
-    match plant {
-        PlantKind::Mass => &["rho_eq46"],
-        PlantKind::Arm => &[
-            "normal_offset",
-            "tangential_offset",
-            "fixed_point_residual",
-            "converged",
-        ],
-    }
 }
 
 pub fn run(args: &Args) -> Result<()> {
@@ -125,7 +80,8 @@ pub fn run_counted(args: &Args, counter: Option<&ProgressBar>) -> Result<()> {
         b
     };
     let start = Instant::now();
-    let rows = pool.install(|| compute(&config, &|| bar.inc(1)))?;
+    let (k, p, d) = (&config.stiffness, &config.periods, &config.delays);
+    let rows = pool.install(|| compute(&config, k, p, d, &|| bar.inc(1)))?;
     if counter.is_none() {
         bar.finish_and_clear();
     }
@@ -206,120 +162,6 @@ fn duration_text(s: f64) -> String {
 }
 
 /// Every grid point's `ρ`, in the grid's order; `tick` after each.
-fn compute(config: &StabilityConfig, tick: &(dyn Fn() + Sync)) -> Result<Vec<Row>> {
-    let duties = match &config.duty {
-        DutyGrid::Grid => Duties::Grid,
-        DutyGrid::List(l) => Duties::List(l),
-    };
-    let (k, p, d) = (&config.stiffness, &config.periods, &config.delays);
-    let rows: Vec<Row> = match &config.setup {
-        Setup::Mass(s) => rho_grid_observed(s, k, duties, p, d, &|_| tick())?
-            .into_iter()
-            .map(|r| Row {
-                period: r.period,
-                delay: r.delay,
-                stiffness: r.stiffness,
-                duty: r.duty,
-                rho: r.rho_exact,
-                extra: vec![r.rho_eq46],
-                converged: true,
-            })
-            .collect(),
-        Setup::Arm(s) => {
-            arm_rho_grid_observed(s, k, duties, p, d, &config.linearisation, &|_| tick())?
-                .into_iter()
-                .map(|r| Row {
-                    period: r.period,
-                    delay: r.delay,
-                    stiffness: r.stiffness,
-                    duty: r.duty,
-                    rho: r.rho,
-                    extra: vec![r.normal_offset, r.tangential_offset, r.residual],
-                    converged: r.converged,
-                })
-                .collect()
-        }
-    };
-    refuse_non_finite(config.plant, &rows)?;
-    Ok(rows)
-}
-
-/// A point whose `ρ` or linearisation point is not a finite number means the settings are
-/// beyond what the analysis resolves (issue 11 item 7: `ρ = inf` and NaN offsets were written
-/// as results, and such a point could be counted stable): refused, naming the point.
-fn refuse_non_finite(plant: PlantKind, rows: &[Row]) -> Result<()> {
-    let names = extra_columns(plant);
-    for r in rows {
-        let bad: Vec<String> = std::iter::once(("rho", r.rho))
-            .chain(names.iter().copied().zip(r.extra.iter().copied()))
-            .filter(|(_, v)| !v.is_finite())
-            .map(|(n, v)| format!("{n} = {v}"))
-            .collect();
-        if !bad.is_empty() {
-            bail!(
-                "the grid point period = {} s, delay = {} s, stiffness = {} N/m, duty = {} gives {}: \
-                 these settings are beyond what the stability analysis resolves; change the \
-                 [grid] or the plant's values",
-                r.period,
-                r.delay,
-                r.stiffness,
-                r.duty,
-                bad.join(", ")
-            );
-        }
-    }
-    Ok(())
-}
-
-/// The rows of one `(δ, T_d)` map, stiffness-major.
-struct Block<'a> {
-    period: f64,
-    delay: f64,
-    rows: &'a [Row],
-    /// Rows per stiffness.
-    per_ke: usize,
-}
-
-impl Block<'_> {
-    /// The rows of stiffness `i`, in duty order.
-    fn at(&self, i: usize) -> &[Row] {
-        &self.rows[i * self.per_ke..(i + 1) * self.per_ke]
-    }
-
-    /// The distinct (quantised) duties, ascending, with the index of their first row.
-    fn duties(&self) -> Vec<(usize, f64)> {
-        let mut out: Vec<(usize, f64)> = Vec::new();
-        for (j, r) in self.at(0).iter().enumerate() {
-            if out.last().is_none_or(|&(_, d)| r.duty > d) {
-                out.push((j, r.duty));
-            }
-        }
-        out
-    }
-}
-
-fn blocks<'a>(config: &StabilityConfig, rows: &'a [Row]) -> Vec<Block<'a>> {
-    let mut out = Vec::new();
-    let mut at = 0;
-    for &period in &config.periods {
-        let per_ke = match &config.duty {
-            DutyGrid::Grid => config.period_samples(period) as usize + 1,
-            DutyGrid::List(l) => l.len(),
-        };
-        for &delay in &config.delays {
-            let n = per_ke * config.stiffness.len();
-            out.push(Block {
-                period,
-                delay,
-                rows: &rows[at..at + n],
-                per_ke,
-            });
-            at += n;
-        }
-    }
-    out
-}
-
 /// `x` s in ms, to the microsecond: `20`, `2.5`.
 fn ms(x: f64) -> String {
     format!("{}", (x * 1e6).round() / 1e3)
@@ -382,13 +224,6 @@ fn csv_text(plant: PlantKind, rows: &[Row]) -> String {
         s.push('\n');
     }
     s
-}
-
-/// The largest duty with every duty from the first to it stable, per stiffness.
-fn max_stable(b: &Block<'_>, n_ke: usize) -> Vec<Option<f64>> {
-    (0..n_ke)
-        .map(|i| max_stable_in(b.at(i).iter().map(|r| (r.duty, r.verdict_rho()))))
-        .collect()
 }
 
 fn heatmap(config: &StabilityConfig, title: &str, b: &Block<'_>) -> Heatmap {
@@ -639,6 +474,7 @@ fn table(title: &str, config: &StabilityConfig, rows: &[Row]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use impadm_scenario::stability::rows::refuse_non_finite;
 
     /// Issue 14: the bar showed "eta 5s" that stayed and a rate "886.6539/s". The rate is a
     /// whole number of points per second; the time left is the mean rate's, shown once there

@@ -21,6 +21,8 @@
 //! the controller, the command, the noise — may not be set in `[setup]`; a scenario file named
 //! by `scenario` may have them (they are ignored, with its `[[runs]]`).
 
+pub mod rows;
+
 use crate::doc::PlantKind;
 use crate::error::ScenarioError;
 use crate::load::{Setup, load_str_at};
