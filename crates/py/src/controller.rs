@@ -13,7 +13,7 @@ use impadm::policy::Policy;
 use impadm::profile::{CommandProfile, Ref1};
 use impadm_scenario::Setup;
 use nalgebra::{Vector2, Vector4};
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -157,13 +157,13 @@ fn finite(x: f64, method: &str, name: &str) -> PyResult<f64> {
 
 /// A 2-vector argument `name`: any sequence or ndarray of two finite floats.
 fn pair(v: &Bound<'_, PyAny>, method: &str, name: &str, what: &str) -> PyResult<Vector2<f64>> {
-    let got = if let Ok(a) = v.extract::<PyReadonlyArray1<'_, f64>>() {
-        let s = a
-            .as_slice()
-            .ok()
-            .filter(|s| s.len() == 2)
-            .map(|s| [s[0], s[1]]);
-        s.ok_or_else(|| format!("an array of shape ({},)", a.len().unwrap_or(0)))
+    // An ndarray's elements are read by copy (no borrow bookkeeping, no allocation).
+    let got = if let Ok(a) = v.cast::<PyArray1<f64>>() {
+        let n = PyUntypedArrayMethods::len(a);
+        match (n, a.get_owned([0]), a.get_owned([1])) {
+            (2, Some(x), Some(y)) => Ok([x, y]),
+            _ => Err(format!("an array of shape ({n},)")),
+        }
     } else if let Ok(a) = v.extract::<[f64; 2]>() {
         Ok(a)
     } else {

@@ -15,6 +15,7 @@ mod controller;
 mod evaluate;
 mod input;
 mod simulate;
+mod stability;
 mod sweep;
 mod threads;
 
@@ -77,6 +78,7 @@ fn _impadm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(stability::stability, m)?)?;
     m.add_class::<simulate::SimResult>()?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<controller::PyCommand>()?;

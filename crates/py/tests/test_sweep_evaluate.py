@@ -121,3 +121,50 @@ def test_evaluate_errors(root):
         impadm.evaluate("nothing.json")
     with pytest.raises(ValueError, match="the policy is for the arm but the configuration's plant is the mass"):
         impadm.evaluate(root / "weights/arm_table_5_4/weights.json", config=root / "configs/mass.toml")
+
+
+STABILITY = """
+title = "small"
+[setup]
+plant = "{plant}"
+{setup}
+[grid]
+stiffness = [10, 1300, 3200]
+duty = "grid"
+periods = [0.01, 0.02]
+delays = [0.0, 0.002]
+"""
+
+
+@pytest.mark.parametrize("plant, setup", [("mass", "mass = { viscous = 0.0, coulomb = 0.0 }"), ("arm", "")])
+def test_stability_gives_the_clis_rho_csv(cli, tmp_path, plant, setup):
+    cfg = tmp_path / f"stab_{plant}.toml"
+    text = STABILITY.format(plant=plant, setup=setup)
+    if plant == "arm":
+        text = text.replace("periods = [0.01, 0.02]", "periods = [0.01]").replace("delays = [0.0, 0.002]", "delays = [0.002]")
+    cfg.write_text(text)
+    cli("stability", cfg, "--out", tmp_path / "out", "--quiet")
+    rho = read_csv(tmp_path / "out" / "rho.csv")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    calls = []
+    ours = impadm.stability(cfg, threads=2, progress=lambda d, t: calls.append((d, t)))
+    assert calls[-1][0] == calls[-1][1] == len(rho["rho"])
+    assert ours["plant"] == plant
+    for k, v in rho.items():
+        if k == "converged":
+            np.testing.assert_array_equal(ours["columns"][k], [x == "1" for x in v])
+        else:
+            np.testing.assert_array_equal(ours["columns"][k], floats(v), err_msg=k)
+    # The same from the TOML text.
+    again = impadm.stability(text, threads=1)
+    np.testing.assert_array_equal(again["columns"]["rho"], ours["columns"]["rho"])
+    assert len(ours["maps"]) == len(summary["maps"])
+    for m, s in zip(ours["maps"], summary["maps"]):
+        assert m["period"] == s["period"] and m["delay"] == s["delay"]
+        assert [None if math.isnan(x) else x for x in m["max_stable_duty"]] == [
+            d["duty"] for d in s["max_stable_duty"]]
+
+
+def test_stability_errors_name_the_key_and_value(tmp_path):
+    with pytest.raises(impadm.ScenarioError, match=r"grid.stiffness\[0\]"):
+        impadm.stability(STABILITY.format(plant="mass", setup="").replace("[10, 1300", "[-10, 1300"))

@@ -15,7 +15,7 @@ The controller of a scenario for your own loop:
 >>> cmd = ctl.update(0.0, 0.0, 0.0, 0.0)                        # doctest: +SKIP
 >>> force = ctl.drive(cmd, 0.0, 0.0, 0.0, 0.0)                  # doctest: +SKIP
 
-Functions: resolve, simulate, evaluate, sweep. Classes: Controller, Command, Result.
+Functions: resolve, simulate, sweep, evaluate, stability. Classes: Controller, Command, Result.
 Exceptions: ScenarioError (a ValueError), ControlError (a RuntimeError). See docs/PYTHON.md.
 """
 
@@ -29,6 +29,7 @@ from ._impadm import (
     evaluate,
     resolve,
     simulate,
+    stability,
     sweep,
 )
 
@@ -42,5 +43,6 @@ __all__ = [
     "evaluate",
     "resolve",
     "simulate",
+    "stability",
     "sweep",
 ]

@@ -86,6 +86,14 @@ def evaluate(
 ) -> dict[str, Any]:
     """A policy on a training set (impadm evaluate): F, R_fwd, R_bwd and every run's J."""
 
+def stability(
+    config: Scenario,
+    *,
+    threads: Optional[int] = None,
+    progress: Optional[Progress] = None,
+) -> dict[str, Any]:
+    """rho of the period map over a stability config's grid (impadm stability)."""
+
 class Command:
     """What the controller asks of the drive for one sample."""
 
