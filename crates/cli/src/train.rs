@@ -604,41 +604,34 @@ fn finish(
     wall: f64,
     quiet: bool,
 ) -> Result<()> {
-    let (mut best, _) = trainer
-        .best()
-        .ok_or_else(|| anyhow!("the training has no best point"))?;
-    let mut validation_json = None;
-    if let Some(v) = &config.validation {
-        let finalists = trainer.finalists(v.finalists);
-        let vfit = BatchFitness::new(v.set.clone()).map_err(|e| anyhow!("validation set: {e}"))?;
-        let points: Vec<Vec<f64>> = finalists.iter().map(|f| f.0.clone()).collect();
-        let scores = vfit.fitness(&points);
-        let chosen = (0..scores.len())
-            .min_by(|a, b| scores[*a].total_cmp(&scores[*b]).then(a.cmp(b)))
-            .ok_or_else(|| anyhow!("no finalist to validate"))?;
-        best = points[chosen].clone();
-        validation_json = Some(serde_json::json!({
-            "set": training_set_json(&v.set),
-            "normalised": !v.set.cost_scale.is_empty(),
-            "finalists": points.len(),
-            "chosen_rank": chosen,
-            "chosen_training_fitness": finalists[chosen].1,
-            "chosen_validation_fitness": scores[chosen],
-            "best_training_candidate_validation_fitness": scores[0],
-        }));
-        if !quiet {
-            println!(
-                "validation (noise seed {}, {} draws, {} stiffnesses): chose finalist {} of {} (F_val = {:.4e}; the training best's F_val = {:.4e})",
-                v.set.noise_seed,
-                v.set.draws,
-                v.set.stiffness.len(),
-                chosen + 1,
-                points.len(),
-                scores[chosen],
-                scores[0]
-            );
+    let chosen = impadm_scenario::train::chosen::choose(config, trainer).map_err(|e| anyhow!(e))?;
+    let best = chosen.parameters;
+    let validation_json = match (&config.validation, &chosen.validation) {
+        (Some(v), Some(c)) => {
+            if !quiet {
+                println!(
+                    "validation (noise seed {}, {} draws, {} stiffnesses): chose finalist {} of {} (F_val = {:.4e}; the training best's F_val = {:.4e})",
+                    v.set.noise_seed,
+                    v.set.draws,
+                    v.set.stiffness.len(),
+                    c.chosen_rank + 1,
+                    c.finalists,
+                    c.chosen_validation_fitness,
+                    c.best_training_candidate_validation_fitness
+                );
+            }
+            Some(serde_json::json!({
+                "set": training_set_json(&v.set),
+                "normalised": !v.set.cost_scale.is_empty(),
+                "finalists": c.finalists,
+                "chosen_rank": c.chosen_rank,
+                "chosen_training_fitness": c.chosen_training_fitness,
+                "chosen_validation_fitness": c.chosen_validation_fitness,
+                "best_training_candidate_validation_fitness": c.best_training_candidate_validation_fitness,
+            }))
         }
-    }
+        _ => None,
+    };
     let candidate = Candidate::neural(fit.set(), &best).map_err(|e| anyhow!("{e}"))?;
     let eval = fit
         .reference(&candidate)

@@ -17,6 +17,8 @@
 //! Every key is documented in `docs/TRAINING.md`. Unknown keys, wrong types and invalid values
 //! are errors naming the key and the value.
 
+pub mod chosen;
+
 use crate::doc::PlantKind;
 use crate::error::ScenarioError;
 use impadm::arm::ArmSetup;
