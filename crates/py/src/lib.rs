@@ -18,6 +18,7 @@ mod simulate;
 mod stability;
 mod sweep;
 mod threads;
+mod train;
 
 use pyo3::prelude::*;
 use pyo3::types::PyList;
@@ -79,6 +80,7 @@ fn _impadm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(stability::stability, m)?)?;
+    m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add_class::<simulate::SimResult>()?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<controller::PyCommand>()?;

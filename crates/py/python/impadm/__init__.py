@@ -15,7 +15,7 @@ The controller of a scenario for your own loop:
 >>> cmd = ctl.update(0.0, 0.0, 0.0, 0.0)                        # doctest: +SKIP
 >>> force = ctl.drive(cmd, 0.0, 0.0, 0.0, 0.0)                  # doctest: +SKIP
 
-Functions: resolve, simulate, sweep, evaluate, stability. Classes: Controller, Command, Result.
+Functions: resolve, simulate, sweep, evaluate, stability, train. Classes: Controller, Command, Result.
 Exceptions: ScenarioError (a ValueError), ControlError (a RuntimeError). See docs/PYTHON.md.
 """
 
@@ -31,6 +31,7 @@ from ._impadm import (
     simulate,
     stability,
     sweep,
+    train,
 )
 
 __all__ = [
@@ -45,4 +46,5 @@ __all__ = [
     "simulate",
     "stability",
     "sweep",
+    "train",
 ]

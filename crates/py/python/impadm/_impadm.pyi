@@ -94,6 +94,15 @@ def stability(
 ) -> dict[str, Any]:
     """rho of the period map over a stability config's grid (impadm stability)."""
 
+def train(
+    config: Scenario,
+    *,
+    seed: Optional[int] = None,
+    stop_after: Optional[int] = None,
+    progress: Optional[Progress] = None,
+) -> dict[str, Any]:
+    """Trains the neural duty policy (impadm train): parameters, F, log, weights_json."""
+
 class Command:
     """What the controller asks of the drive for one sample."""
 
