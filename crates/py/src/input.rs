@@ -27,7 +27,20 @@ pub fn load(scenario: &Bound<'_, PyAny>, set: Option<Vec<String>>) -> PyResult<(
     if loaded.runs.is_empty() {
         return Err(ScenarioError::new_err("the scenario has no runs"));
     }
+    warn(scenario.py(), &text, &loaded.warnings)?;
     Ok((loaded, text.source))
+}
+
+/// The scenario's warnings (values no run uses), as the CLI prints them, as Python
+/// `UserWarning`s.
+fn warn(py: Python<'_>, text: &Text, warnings: &[String]) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for w in warnings {
+        let message = format!("{}{w}", text.context()).replace('\0', " ");
+        let message = std::ffi::CString::new(message).unwrap_or_default();
+        PyErr::warn(py, category.as_any(), &message, 2)?;
+    }
+    Ok(())
 }
 
 /// `set` as overrides (`"key=value"`, as `--set`).

@@ -119,3 +119,9 @@ def test_ctrl_c_interrupts_a_long_simulation_and_the_gil_is_released():
     t.join()
     assert len(ticks) == 50
     assert elapsed < 5.0, elapsed
+
+
+def test_values_no_run_uses_warn_as_the_cli_does():
+    d = {"environment": {"stiffness": 100}, "controller": {"kind": "impedance", "duty": 0.6}}
+    with pytest.warns(UserWarning, match=r'controller.duty = 0.6 is ignored: controller.kind = "impedance"'):
+        impadm.resolve(d)
