@@ -12,6 +12,8 @@
 //!   transfer. The same objects run in a 1 kHz deployment loop.
 //! * [`policy`] — the duty-cycle policies and the quantiser; [`estimate`] — the online stiffness
 //!   estimator the estimated-map policy reads.
+//! * [`contact`] — the contact law: the thesis's bilateral spring or a unilateral wall (MODEL §6a),
+//!   and the contact metrics of a trace.
 //! * [`sensor`], [`profile`], [`reference`], [`cost`], [`integrate`] — the parts the simulator uses.
 //! * [`sim`] — the one loop that owns time: the two-rate digital loop of MODEL §2.
 //! * [`label`] — a finished run's label (converged, oscillating, diverging) from its error
@@ -32,6 +34,7 @@
 #![cfg_attr(test, allow(clippy::float_cmp))] // exact comparisons in tests are deliberate
 
 pub mod arm;
+pub mod contact;
 pub mod control;
 pub mod cost;
 pub mod error;

@@ -6,6 +6,7 @@
 //! [`Interface`]: measured kinematics, the measured contact force and the command reference in;
 //! an effort or a servo set-point out.
 
+use crate::contact::Contact;
 use crate::lin::Lin;
 use crate::profile::{Ref1, Stiffness};
 
@@ -87,6 +88,9 @@ pub trait Plant {
 
     /// The environment's stiffness along the controlled direction, `k_e(t)`.
     fn stiffness(&self) -> &Stiffness;
+
+    /// The contact law along the controlled direction (MODEL §6a).
+    fn contact(&self) -> &Contact;
 
     /// The 1-D command along the controlled direction, as the controller's reference.
     fn reference(&self, r: Ref1) -> <Self::Io as Interface>::Reference;

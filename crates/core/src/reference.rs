@@ -1,7 +1,9 @@
 //! The ideal reference trajectory (eq 2.19 / 5.5): the response the desired impedance would have
 //! against the same environment, `M_d(ẍ_r − ẍ_0) + D_d(ẋ_r − ẋ_0) + K_d(x_r − x_0) = −k_e(t) x_r`,
-//! from rest at the contact point, integrated by RK4 at the plant step.
+//! from rest at the contact point, integrated by RK4 at the plant step. Against a unilateral wall
+//! (MODEL §6a) `−k_e x_r` is the same contact law, [`Contact::force`], from rest at the same gap.
 
+use crate::contact::Contact;
 use crate::integrate::rk4;
 use crate::profile::{CommandProfile, Stiffness};
 use crate::target::TargetImpedance;
@@ -37,11 +39,18 @@ impl Reference {
 
     /// Advances by one RK4 step of `h` from time `t`.
     #[inline]
-    pub fn step(&mut self, t: f64, h: f64, stiffness: &Stiffness, command: &CommandProfile) {
+    pub fn step(
+        &mut self,
+        t: f64,
+        h: f64,
+        stiffness: &Stiffness,
+        contact: &Contact,
+        command: &CommandProfile,
+    ) {
         let g = self.target;
         let f = |t: f64, s: &Vector2<f64>| {
             let r = command.eval(t);
-            let force = -stiffness.at(t) * s[0];
+            let force = contact.force(stiffness.at(t), s[0], s[1]);
             let acc = r.acc
                 + (force - g.damping * (s[1] - r.vel) - g.stiffness * (s[0] - r.pos))
                     * (1.0 / g.inertia);
@@ -63,7 +72,7 @@ mod tests {
             let mut r = Reference::new(g);
             let (k, c) = (Stiffness::Constant(ke), CommandProfile::step(0.5));
             for i in 0..50_000 {
-                r.step(f64::from(i) * 1e-4, 1e-4, &k, &c);
+                r.step(f64::from(i) * 1e-4, 1e-4, &k, &Contact::BILATERAL, &c);
             }
             let want = 100.0 * 0.5 / (100.0 + ke);
             assert!(

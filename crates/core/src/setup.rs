@@ -2,6 +2,7 @@
 //! code that only changes the environment, the command or the clocks is written once.
 
 use crate::arm::ArmSetup;
+use crate::contact::Contact;
 use crate::error::ParamError;
 use crate::mass::MassSetup;
 use crate::profile::{CommandProfile, Stiffness};
@@ -14,6 +15,8 @@ pub trait Setup: Clone + PartialEq {
     fn stiffness(&self) -> &Stiffness;
     /// The environment's stiffness, to change.
     fn stiffness_mut(&mut self) -> &mut Stiffness;
+    /// The contact law and gap (MODEL §6a).
+    fn contact(&self) -> &Contact;
     /// The command `x_0(t)`.
     fn command(&self) -> &CommandProfile;
     /// The command, to change.
@@ -37,6 +40,9 @@ macro_rules! impl_setup {
             }
             fn stiffness_mut(&mut self) -> &mut Stiffness {
                 &mut self.stiffness
+            }
+            fn contact(&self) -> &Contact {
+                &self.contact
             }
             fn command(&self) -> &CommandProfile {
                 &self.command

@@ -380,12 +380,14 @@ where
             return;
         };
         let stiffness = plant.stiffness();
+        let contact = plant.contact();
         let mut x = x;
         for s in 0..timing.substeps {
             let ts = t + f64::from(s) * h;
             x = rk4(|tt, xx| plant.deriv(tt, xx, &u, t), ts, &x, h);
             self.sensor.push(plant.contact_force(ts + h, &x));
-            self.reference.step(ts, h, stiffness, &self.task.command);
+            self.reference
+                .step(ts, h, stiffness, contact, &self.task.command);
         }
         self.x = x;
         self.k += 1;

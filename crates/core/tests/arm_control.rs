@@ -99,7 +99,7 @@ fn sampled_point_cost(setup: &ArmSetup) -> f64 {
                 &x,
                 h,
             );
-            reference.step(ts, h, &setup.stiffness, &setup.command);
+            reference.step(ts, h, &setup.stiffness, &setup.contact, &setup.command);
         }
     }
     cost.value(dt)

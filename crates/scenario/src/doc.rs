@@ -352,6 +352,31 @@ pub struct EnvironmentDoc {
     /// α, the arm's wall inclination (degrees): normal `(cos α, −sin α)`. Default 45.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub angle_deg: Option<f64>,
+    /// The contact law (MODEL §6a). Default `"bilateral"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactDoc>,
+    /// `c_e` (spring-damper, N s/m) or `λ` (Hunt–Crossley); unilateral contacts only. Default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping: Option<f64>,
+    /// `p`, the Hunt–Crossley exponent; `contact = "hunt_crossley"` only. Default 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exponent: Option<f64>,
+    /// The wall's distance from the robot's start along the normal (m); unilateral contacts
+    /// only. Default 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gap: Option<f64>,
+}
+
+/// `environment.contact`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactDoc {
+    /// The thesis's bilateral spring (it pulls too), in contact at the start.
+    Bilateral,
+    /// A unilateral linear spring-damper, clipped at zero.
+    SpringDamper,
+    /// Hunt–Crossley, `k_e δ^p + λ δ^p δ̇`, clipped at zero.
+    HuntCrossley,
 }
 
 /// A stiffness: a constant (a number) or a profile (a table with `kind`).

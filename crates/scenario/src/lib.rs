@@ -30,7 +30,7 @@ pub mod train;
 pub mod weights;
 
 pub use doc::{
-    ArmDoc, ArmModelDoc, CommandDoc, ControllerDoc, ControllerKindDoc, EnvironmentDoc,
+    ArmDoc, ArmModelDoc, CommandDoc, ContactDoc, ControllerDoc, ControllerKindDoc, EnvironmentDoc,
     EstimatorDoc, MassDoc, PlantKind, PolicyDoc, RunDoc, SensorDoc, ServoDoc, StiffnessDoc,
     StiffnessProfileDoc, SupervisorDoc, TargetDoc, TimingDoc,
 };

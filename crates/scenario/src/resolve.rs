@@ -7,6 +7,7 @@ use crate::weights::{WeightsFile, parse_map_csv};
 use impadm::ParamError;
 use impadm::Timing;
 use impadm::arm::{ArmParams, ArmServo, ArmSetup, ArmTarget, JointFriction};
+use impadm::contact::Contact;
 use impadm::control::{ControllerSpec, FullDuty};
 use impadm::error::finite;
 use impadm::estimate::Axis;
@@ -146,6 +147,42 @@ fn stiffness(doc: &EnvironmentDoc) -> Result<Stiffness, ParamError> {
         }
     })?;
     Ok(k)
+}
+
+/// The contact law of `[environment]` (MODEL §6a); the core checks the values, this the keys
+/// that apply only to some laws.
+fn contact(doc: &EnvironmentDoc) -> Result<Contact, ParamError> {
+    let kind = doc.contact.unwrap_or(ContactDoc::Bilateral);
+    let only = |key: &str, value: Option<f64>, laws: &str| -> Result<(), ParamError> {
+        match value {
+            Some(v) => Err(ParamError::new(
+                format!("environment.{key}"),
+                v,
+                format!("applies only to environment.contact = {laws}"),
+            )),
+            None => Ok(()),
+        }
+    };
+    let damping = doc.damping.unwrap_or(0.0);
+    let gap = doc.gap.unwrap_or(0.0);
+    let c = match kind {
+        ContactDoc::Bilateral => {
+            let unilateral = "\"spring_damper\" or \"hunt_crossley\" (a unilateral wall)";
+            only("damping", doc.damping, unilateral)?;
+            only("gap", doc.gap, unilateral)?;
+            only("exponent", doc.exponent, "\"hunt_crossley\"")?;
+            Contact::BILATERAL
+        }
+        ContactDoc::SpringDamper => {
+            only("exponent", doc.exponent, "\"hunt_crossley\"")?;
+            Contact::spring_damper(damping, gap)
+        }
+        ContactDoc::HuntCrossley => {
+            Contact::hunt_crossley(damping, doc.exponent.unwrap_or(1.0), gap)
+        }
+    };
+    c.validate().map_err(|e| e.within("environment"))?;
+    Ok(c)
 }
 
 fn command(doc: &CommandDoc) -> CommandProfile {
@@ -518,6 +555,7 @@ pub(crate) fn resolve_mass(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
         target,
         servo,
         stiffness,
+        contact: contact(&doc.environment)?,
         command: command(&doc.command),
         sim,
     };
@@ -671,6 +709,7 @@ pub(crate) fn resolve_arm(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
         },
         wall_angle: angle.to_radians(),
         stiffness,
+        contact: contact(&doc.environment)?,
         command: command(&doc.command),
         sim,
     };

@@ -4,6 +4,7 @@ use super::{
     ArmDynamics, ArmIo, ArmKinematics, ArmParams, ArmReference, ArmServo, JointFriction, Linkage,
     Trig, Wall,
 };
+use crate::contact::Contact;
 use crate::plant::{Command, IoCommand, Plant, sign0};
 use crate::profile::{Ref1, Stiffness};
 use nalgebra::{Vector2, Vector4};
@@ -23,6 +24,7 @@ pub struct ArmPlant {
     servo_model: ArmDynamics,
     wall: Wall,
     stiffness: Stiffness,
+    contact: Contact,
 }
 
 impl ArmPlant {
@@ -48,7 +50,15 @@ impl ArmPlant {
             servo_model: ArmDynamics::new(servo_model),
             wall,
             stiffness,
+            contact: Contact::BILATERAL,
         }
+    }
+
+    /// The same arm against a wall with contact law `contact` along `n̂` (MODEL §6a).
+    #[must_use]
+    pub fn with_contact(mut self, contact: Contact) -> Self {
+        self.contact = contact;
+        self
     }
 
     /// The true parameters.
@@ -84,11 +94,25 @@ impl ArmPlant {
             .dot(&(self.position(x) - self.wall.contact()))
     }
 
-    /// `F_ext = −k_e(t) n̂ n̂ᵀ (p − p_c)` at end-effector position `p` (eq 3.20 in the base frame).
+    /// `F_ext = −k_e(t) n̂ n̂ᵀ (p − p_c)` at end-effector position `p` (eq 3.20 in the base frame)
+    /// for the bilateral wall; in general `n̂ F(x_e, ẋ_e)` with the contact law of MODEL §6a at
+    /// the normal position `x_e = n̂ · (p − p_c)` and the normal velocity `ẋ_e = n̂ · ṗ`, which
+    /// `normal_velocity` gives (evaluated only for a unilateral wall, which needs it).
     #[inline(always)]
-    fn wall_force(&self, t: f64, p: &Vector2<f64>) -> Vector2<f64> {
+    fn wall_force(
+        &self,
+        t: f64,
+        p: &Vector2<f64>,
+        normal_velocity: impl FnOnce() -> f64,
+    ) -> Vector2<f64> {
         let n = self.wall.normal();
-        n * (-self.stiffness.at(t) * n.dot(&(p - self.wall.contact())))
+        let x = n.dot(&(p - self.wall.contact()));
+        let v = if self.contact.is_bilateral() {
+            0.0
+        } else {
+            normal_velocity()
+        };
+        n * self.contact.force(self.stiffness.at(t), x, v)
     }
 
     /// The drive's torque under command `u` issued at `t_k`.
@@ -130,7 +154,10 @@ impl Plant for ArmPlant {
         let q_dot = Vector2::new(x[2], x[3]);
         let tr = Trig::new(&q);
         let tau = self.drive(&tr, t, &q, &q_dot, u, t_k);
-        let f_ext = self.wall_force(t, &self.links.position_at(&tr));
+        let n = self.wall.normal();
+        let f_ext = self.wall_force(t, &self.links.position_at(&tr), || {
+            n.dot(&self.links.velocity_at(&tr, &q_dot))
+        });
         let tau_ext = self.links.transpose_times_at(&tr, &f_ext);
         let f = &self.friction;
         let tau_f = Vector2::new(
@@ -146,7 +173,12 @@ impl Plant for ArmPlant {
 
     #[inline(always)]
     fn contact_force(&self, t: f64, x: &Vector4<f64>) -> Vector2<f64> {
-        self.wall_force(t, &self.position(x))
+        let q = Vector2::new(x[0], x[1]);
+        let tr = Trig::new(&q);
+        let n = self.wall.normal();
+        self.wall_force(t, &self.links.position_at(&tr), || {
+            n.dot(&self.links.velocity_at(&tr, &Vector2::new(x[2], x[3])))
+        })
     }
 
     fn effort(&self, t: f64, x: &Vector4<f64>, u: &IoCommand<ArmIo>, t_k: f64) -> Vector2<f64> {
@@ -173,6 +205,10 @@ impl Plant for ArmPlant {
 
     fn stiffness(&self) -> &Stiffness {
         &self.stiffness
+    }
+
+    fn contact(&self) -> &Contact {
+        &self.contact
     }
 
     /// `p_0 = p_c + n̂ x_0`, `ṗ_0 = n̂ ẋ_0`, `p̈_0 = n̂ ẍ_0`.

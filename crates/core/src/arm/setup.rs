@@ -3,6 +3,7 @@
 use super::{
     ArmIo, ArmLaws, ArmParams, ArmPlant, ArmServo, ArmTarget, JointFriction, SINGULAR_DET, Wall,
 };
+use crate::contact::Contact;
 use crate::control::{AnyController, Controller, ControllerKind, ControllerSpec, Hybrid};
 use crate::error::{ParamError, finite};
 use crate::policy::DutyPolicy;
@@ -29,6 +30,8 @@ pub struct ArmSetup {
     pub wall_angle: f64,
     /// The wall's stiffness `k_e(t)` along `n̂`.
     pub stiffness: Stiffness,
+    /// The wall's contact law and gap along `n̂` (MODEL §6a): bilateral by default.
+    pub contact: Contact,
     /// The commanded virtual position along `n̂`, from the contact point.
     pub command: CommandProfile,
     /// Clocks, sensor, seed, duration.
@@ -49,6 +52,7 @@ impl ArmSetup {
             servo: ArmServo::nominal(),
             wall_angle: 45f64.to_radians(),
             stiffness: Stiffness::Constant(ke),
+            contact: Contact::BILATERAL,
             command: CommandProfile::step(0.5),
             sim: SimConfig::nominal(),
         }
@@ -86,6 +90,9 @@ impl ArmSetup {
         self.stiffness
             .validate()
             .map_err(|e| e.within("environment"))?;
+        self.contact
+            .validate()
+            .map_err(|e| e.within("environment"))?;
         self.command.validate().map_err(|e| e.within("command"))?;
         self.sim.validate().map_err(|e| match e.field.as_str() {
             "divergence_bound" => e,
@@ -114,6 +121,7 @@ impl ArmSetup {
             self.wall(),
             self.stiffness.clone(),
         )
+        .with_contact(self.contact)
     }
 
     /// The control laws (model parameters).

@@ -1,6 +1,7 @@
 //! The 1-DOF plant with its drive and environment.
 
 use super::{MassIo, MassKinematics, MassParams, ServoGains};
+use crate::contact::Contact;
 use crate::plant::{Command, IoCommand, Plant, sign0};
 use crate::profile::{Ref1, Stiffness};
 use nalgebra::Vector2;
@@ -14,6 +15,8 @@ pub struct MassPlant {
     pub servo: ServoGains,
     /// The environment, `k_e(t)`.
     pub stiffness: Stiffness,
+    /// The contact law and gap (MODEL §6a; bilateral by default).
+    pub contact: Contact,
 }
 
 impl MassPlant {
@@ -44,7 +47,7 @@ impl Plant for MassPlant {
         let (x, v) = (s[0], s[1]);
         let p = &self.params;
         let f = self.drive(t, x, v, u, t_k);
-        let f_ext = -self.stiffness.at(t) * x;
+        let f_ext = self.contact.force(self.stiffness.at(t), x, v);
         let f_fric = -p.viscous * v - p.coulomb * sign0(v);
         // Multiplying by 1/m keeps the division off the RK4 stages' dependency chain.
         Vector2::new(v, (f + f_ext + f_fric) * (1.0 / p.mass))
@@ -52,7 +55,7 @@ impl Plant for MassPlant {
 
     #[inline(always)]
     fn contact_force(&self, t: f64, s: &Vector2<f64>) -> f64 {
-        -self.stiffness.at(t) * s[0]
+        self.contact.force(self.stiffness.at(t), s[0], s[1])
     }
 
     fn effort(&self, t: f64, s: &Vector2<f64>, u: &IoCommand<MassIo>, t_k: f64) -> f64 {
@@ -71,6 +74,10 @@ impl Plant for MassPlant {
 
     fn stiffness(&self) -> &Stiffness {
         &self.stiffness
+    }
+
+    fn contact(&self) -> &Contact {
+        &self.contact
     }
 
     #[inline(always)]

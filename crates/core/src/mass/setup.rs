@@ -1,6 +1,7 @@
 //! Every parameter of a 1-DOF run in one value.
 
 use super::{MassIo, MassLaws, MassParams, MassPlant, ServoGains};
+use crate::contact::Contact;
 use crate::control::{AnyController, Controller, ControllerKind, ControllerSpec, Hybrid};
 use crate::error::{ParamError, positive};
 use crate::policy::DutyPolicy;
@@ -21,6 +22,8 @@ pub struct MassSetup {
     pub servo: ServoGains,
     /// The environment `k_e(t)`.
     pub stiffness: Stiffness,
+    /// The contact law and gap (MODEL §6a): the thesis's bilateral spring by default.
+    pub contact: Contact,
     /// The commanded virtual position.
     pub command: CommandProfile,
     /// Clocks, sensor, seed, duration.
@@ -37,6 +40,7 @@ impl MassSetup {
             target: TargetImpedance::nominal_mass(),
             servo: ServoGains::nominal(),
             stiffness: Stiffness::Constant(ke),
+            contact: Contact::BILATERAL,
             command: CommandProfile::step(0.5),
             sim: SimConfig::nominal(),
         }
@@ -61,6 +65,9 @@ impl MassSetup {
         self.stiffness
             .validate()
             .map_err(|e| e.within("environment"))?;
+        self.contact
+            .validate()
+            .map_err(|e| e.within("environment"))?;
         self.command.validate().map_err(|e| e.within("command"))?;
         self.sim.validate().map_err(|e| match e.field.as_str() {
             "divergence_bound" => e,
@@ -78,6 +85,7 @@ impl MassSetup {
             params: self.plant,
             servo: self.servo,
             stiffness: self.stiffness.clone(),
+            contact: self.contact,
         }
     }
 

@@ -57,6 +57,15 @@ pub fn linear_setup<S: Setup>(setup: &S) -> Result<S, ParamError> {
             "must be constant for the stability analysis",
         ));
     }
+    if !setup.contact().is_bilateral() {
+        return Err(ParamError {
+            field: "environment.contact".into(),
+            value: "unilateral".into(),
+            requirement: "must be \"bilateral\" for the stability analysis (a unilateral wall \
+                          is not linear)"
+                .into(),
+        });
+    }
     let mut s = setup.clone();
     s.remove_coulomb_friction();
     *s.command_mut() = CommandProfile::step(0.0);

@@ -210,6 +210,19 @@ impl TrainingSet {
     /// Checks the set: at least one stiffness and one step, stiffnesses `>= 0`, steps finite, a
     /// penalty `> 0`, and every run's setup valid.
     pub fn validate(&self) -> Result<(), ParamError> {
+        let bilateral = match &self.plant {
+            PlantTemplate::Mass(s) => s.contact.is_bilateral(),
+            PlantTemplate::Arm(s) => s.contact.is_bilateral(),
+        };
+        if !bilateral {
+            return Err(ParamError {
+                field: "environment.contact".into(),
+                value: "unilateral".into(),
+                requirement: "must be \"bilateral\" for training (the batched kernels model \
+                              the thesis's bilateral spring only)"
+                    .into(),
+            });
+        }
         if self.stiffness.is_empty() {
             return Err(ParamError::new(
                 "stiffness",

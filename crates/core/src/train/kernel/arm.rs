@@ -18,6 +18,7 @@
 use super::vmath::{ROTATE_LIMIT, atan2, rotate, sin_cos};
 use super::{LaneDuty, LaneResult};
 use crate::arm::{ArmDynamics, ArmSetup, SINGULAR_DET, Trig};
+use crate::contact::Contact;
 use crate::integrate::Zoh2;
 use crate::policy::quantize;
 use crate::reference::Reference;
@@ -884,7 +885,13 @@ impl Run {
             let acc = nv * r.acc;
             cmd.push([pos[0], pos[1], vel[0], vel[1], acc[0], acc[1]]);
             for st in 0..t.substeps {
-                reference.step(tk + f64::from(st) * h, h, &s.stiffness, &task.command);
+                reference.step(
+                    tk + f64::from(st) * h,
+                    h,
+                    &s.stiffness,
+                    &Contact::BILATERAL,
+                    &task.command,
+                );
             }
         }
         let noise = if sim.sensor.noise > 0.0 {

@@ -23,6 +23,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::{LaneDuty, LaneResult};
+use crate::contact::Contact;
 use crate::integrate::Zoh2;
 use crate::mass::MassSetup;
 use crate::policy::quantize;
@@ -422,7 +423,13 @@ impl Run {
             let tk = k as f64 * t.sample_period;
             cmd.push(task.command.eval(tk));
             for st in 0..t.substeps {
-                reference.step(tk + f64::from(st) * h, h, &s.stiffness, &task.command);
+                reference.step(
+                    tk + f64::from(st) * h,
+                    h,
+                    &s.stiffness,
+                    &Contact::BILATERAL,
+                    &task.command,
+                );
             }
         }
         // The sensor's draws: one standard normal per sample, scaled by σ.
