@@ -54,6 +54,7 @@ pub fn all() -> Vec<Experiment> {
             "stability maps",
             super::stability_maps::stability_maps,
         ),
+        ("contact", "contact transitions", super::contact::section),
     ]
 }
 

@@ -1,6 +1,7 @@
 //! `impadm reproduce`: every experiment of the thesis in one command, into an HTML
 //! report with the thesis's stated outcome next to what we measure.
 
+mod contact;
 mod estimation;
 mod experiments;
 mod fresh_seeds;
@@ -43,7 +44,7 @@ pub struct Args {
     #[arg(long)]
     pub retrain: bool,
     /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, trained, heldout, estimation, varying,
-    /// robustness, specialised, profiles, stability).
+    /// robustness, specialised, profiles, stability, contact).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,
     /// The folder holding `scenarios/`, `weights/`, `maps/` and `configs/` [default: found from the current
