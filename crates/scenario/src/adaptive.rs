@@ -39,6 +39,7 @@ pub(crate) fn estimated(
         prior_offset_std: doc.prior_offset_std.unwrap_or(e.prior_offset_std),
         noise: ctx.sensor.noise,
         delay_samples: ctx.sensor.delay / ctx.sample_period,
+        contact_threshold: doc.contact_threshold.unwrap_or(e.contact_threshold),
         ..e
     };
     let gate = EstimatedMapParams {
@@ -72,6 +73,8 @@ pub(crate) fn estimated(
         confidence: Some(gate.confidence),
         hysteresis: Some(gate.hysteresis),
         max_change: Some(gate.max_change),
+        // Written only when given, so the resolved files of bilateral scenarios keep their keys.
+        contact_threshold: doc.contact_threshold,
     };
     Ok((Policy::Estimated(policy), resolved))
 }

@@ -296,6 +296,10 @@ pub struct EstimatorDoc {
     /// Largest change of `n` per period. Default 0.25.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_change: Option<f64>,
+    /// Samples with `|F̃|` below this (N) are not regressed on (for a unilateral wall, MODEL
+    /// §6a). Default 0: every sample.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_threshold: Option<f64>,
 }
 
 /// `[controller.supervisor]`: every key optional (MODEL §12a gives the defaults).

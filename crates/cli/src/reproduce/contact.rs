@@ -24,11 +24,18 @@ const FILE: &str = "scenarios/contact_mass.toml";
 /// The Hunt–Crossley damping per unit stiffness, `λ / k_e` (s/m).
 const DAMPING_PER_STIFFNESS: f64 = 0.5;
 /// The runs of [`FILE`], in file order.
-const POLICIES: [&str; 4] = ["impedance", "admittance", "network", "estimated map"];
+const POLICIES: [&str; 5] = [
+    "impedance",
+    "admittance",
+    "network",
+    "estimated map",
+    "estimated map, contact-aware",
+];
 const IMPEDANCE: usize = 0;
 const ADMITTANCE: usize = 1;
 const NETWORK: usize = 2;
 const ESTIMATED: usize = 3;
+const CONTACT_AWARE: usize = 4;
 /// The fixed duties searched for the best one: `0, 0.1, …, 1` (0 and 1 are the pure runs).
 const DUTY_STEPS: u32 = 10;
 /// "Comparable" accuracy: a median `J` within this factor of the other's.
@@ -247,6 +254,7 @@ fn shown(case: &Case) -> Vec<(String, usize)> {
         (format!("best fixed n = {n:.1}"), best),
         ("network".into(), NETWORK),
         ("estimated map".into(), ESTIMATED),
+        ("estimated map, contact-aware".into(), CONTACT_AWARE),
     ]
 }
 
@@ -376,7 +384,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
             "beyond the thesis (its ch. 7 names contact transitions as the open problem; issue 18)"
                 .into(),
         text: format!(
-            "The thesis keeps the robot in contact with a bilateral spring. Here the 1-DOF mass starts at rest 5 cm outside a unilateral wall that only pushes: Hunt–Crossley, F = k_e δ + λ δ δ̇ for penetration δ > 0, clipped at zero (exponent p = 1, λ = {DAMPING_PER_STIFFNESS} s/m · k_e; MODEL §6a). The command moves at constant velocity (a ramp at 0.2 m/s or 1 m/s) or steps, to 0.3 m, 25 cm beyond the wall; runs of 2 s; every nominal parameter of the 1-DOF plant (m̂ = 0.8 kg, friction, 2 ms delay, σ = 1 N noise). J is against the reference of MODEL §6a: the desired impedance against the same unilateral wall from the same gap. Metrics (MODEL §6a): peak force = the largest true wall force; bounces = losses of contact after the first contact, at the 1 ms samples; settling time = from the first contact to the first sample from which the force stays within max({:.0} % of the final force, {SETTLE_BAND_FLOOR} N) of the final force (the mean over the last 10 % of the run); energy = ∫ F dx, the work done on the wall. Every number is the median over noise seeds {} … {} (no training used them). Best fixed n: the n of the 0.1 grid with the lowest median J in that case (it knows the case; the policies do not). The network is weights/mass (trained in bilateral contact only, starting in contact: it has never seen free space); the estimated map reads maps/mass_optimal_wide.csv at its online estimate. `scenarios/contact_mass.toml` is one case; `impadm simulate` runs it.",
+            "The thesis keeps the robot in contact with a bilateral spring. Here the 1-DOF mass starts at rest 5 cm outside a unilateral wall that only pushes: Hunt–Crossley, F = k_e δ + λ δ δ̇ for penetration δ > 0, clipped at zero (exponent p = 1, λ = {DAMPING_PER_STIFFNESS} s/m · k_e; MODEL §6a). The command moves at constant velocity (a ramp at 0.2 m/s or 1 m/s) or steps, to 0.3 m, 25 cm beyond the wall; runs of 2 s; every nominal parameter of the 1-DOF plant (m̂ = 0.8 kg, friction, 2 ms delay, σ = 1 N noise). J is against the reference of MODEL §6a: the desired impedance against the same unilateral wall from the same gap. Metrics (MODEL §6a): peak force = the largest true wall force; bounces = losses of contact after the first contact, at the 1 ms samples; settling time = from the first contact to the first sample from which the force stays within max({:.0} % of the final force, {SETTLE_BAND_FLOOR} N) of the final force (the mean over the last 10 % of the run); energy = ∫ F dx, the work done on the wall. Every number is the median over noise seeds {} … {} (no training used them). Best fixed n: the n of the 0.1 grid with the lowest median J in that case (it knows the case; the policies do not). The network is weights/mass (trained in bilateral contact only, starting in contact: it has never seen free space); the estimated map reads maps/mass_optimal_wide.csv at its online estimate, with the estimator of section 3b as shipped (it regresses every sample, free space included, and its prior on the offset k_e x_e, 5 N, assumes the spring at rest at the start) and, as \"contact-aware\", told about the wall: samples with |F̃| < 3 N (3σ) are not regressed on and the offset's prior is 1000 N. `scenarios/contact_mass.toml` is one case; `impadm simulate` runs it.",
             100.0 * SETTLE_BAND_FRACTION,
             seeds[0],
             seeds[seeds.len() - 1]
@@ -393,7 +401,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
         }
     }
     let bar = ctx.task(
-        "runs of the contact grid (13 controllers each)",
+        "runs of the contact grid (14 controllers each)",
         jobs.len() as u64,
     );
     let results = jobs
@@ -532,7 +540,11 @@ fn claims(s: &mut Section, cases: &[Case]) {
         join(soft.iter().map(|c| costs(c, ADMITTANCE, IMPEDANCE)).collect()),
         !soft.is_empty() && soft.iter().all(|c| c.median_cost(ADMITTANCE) < c.median_cost(IMPEDANCE)),
     ));
-    for (policy, label) in [(NETWORK, "network"), (ESTIMATED, "estimated map")] {
+    for (policy, label) in [
+        (NETWORK, "network"),
+        (ESTIMATED, "estimated map"),
+        (CONTACT_AWARE, "contact-aware estimated map"),
+    ] {
         s.claims.push(claim(
             &format!("Contact, {label}: keeps admittance's accuracy in soft contact: at {SOFTEST} N/m its median J is within {COMPARABLE}× of admittance's for every approach."),
             thesis,

@@ -94,6 +94,11 @@ pub struct EstimatorParams {
     /// robot at rest neither forgets what it learnt nor lets the estimate burst on tiny
     /// motions. 0 forgets always.
     pub excitation: f64,
+    /// For a unilateral wall (MODEL §6a): samples whose measured force is below this in
+    /// magnitude (N) are not regressed on — in free space or off the wall between bounces there
+    /// is no spring to identify, and a line fitted through them and the contact samples is
+    /// confidently wrong. 0 (the default) uses every sample.
+    pub contact_threshold: f64,
 }
 
 impl EstimatorParams {
@@ -108,6 +113,7 @@ impl EstimatorParams {
         reset_threshold: 25.0,
         reset_samples: 3,
         excitation: 1e-4,
+        contact_threshold: 0.0,
     };
 
     /// Checks every field; names the one at fault.
@@ -126,6 +132,7 @@ impl EstimatorParams {
         crate::error::non_negative("delay_samples", self.delay_samples)?;
         positive("reset_threshold", self.reset_threshold)?;
         crate::error::non_negative("excitation", self.excitation)?;
+        crate::error::non_negative("contact_threshold", self.contact_threshold)?;
         if self.reset_samples == 0 {
             return Err(ParamError::new("reset_samples", 0.0, "must be at least 1"));
         }
@@ -282,6 +289,10 @@ impl StiffnessEstimator {
         };
         self.motion = (mean, var);
         let moving = var.sqrt() >= self.params.excitation;
+        if self.params.contact_threshold > 0.0 && force.abs() < self.params.contact_threshold {
+            // Off the wall: nothing to identify (the positions are kept for the delay line).
+            return;
+        }
         // Change detection: a run of surprising samples resets the covariance to the prior.
         let predicted = phi[0] * self.theta[0] + phi[1] * self.theta[1];
         let var = self.noise_var
@@ -358,6 +369,39 @@ mod tests {
     use rand::SeedableRng;
     use rand::rngs::ChaCha8Rng;
     use rand_distr::{Distribution, StandardNormal};
+
+    #[test]
+    fn with_a_contact_threshold_samples_off_the_wall_teach_nothing() {
+        let mut e = StiffnessEstimator::new(EstimatorParams {
+            contact_threshold: 3.0,
+            ..EstimatorParams::NOMINAL
+        })
+        .unwrap();
+        let prior = e.estimate();
+        // Free flight: moving, force noise below the threshold.
+        for i in 0..500 {
+            let x = -0.05 + 1e-4 * f64::from(i);
+            e.update(x, if i % 2 == 0 { 2.9 } else { -2.9 });
+        }
+        let after = e.estimate();
+        assert_eq!(after.stiffness, prior.stiffness);
+        assert_eq!(after.stiffness_std, prior.stiffness_std);
+        // Without the threshold the same samples make a confident "soft" estimate.
+        let mut f = StiffnessEstimator::new(EstimatorParams::NOMINAL).unwrap();
+        for i in 0..500 {
+            let x = -0.05 + 1e-4 * f64::from(i);
+            f.update(x, if i % 2 == 0 { 2.9 } else { -2.9 });
+        }
+        assert!(f.estimate().stiffness_std < 0.1 * prior.stiffness_std);
+        assert!(
+            EstimatorParams {
+                contact_threshold: -1.0,
+                ..EstimatorParams::NOMINAL
+            }
+            .validate()
+            .is_err()
+        );
+    }
 
     fn params(delay: f64) -> EstimatorParams {
         EstimatorParams {
