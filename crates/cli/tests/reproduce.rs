@@ -22,6 +22,7 @@ fn quick_report_is_complete_and_self_contained() {
         "robustness",
         "specialised",
         "profiles",
+        "contact",
     ] {
         assert!(ids.contains(&want), "section {want} missing: {ids:?}");
         assert!(

@@ -1,6 +1,6 @@
 //! The report's claims that hold in the full run (docs/CLAIMS.md), checked on the full-mode
 //! sections that run in seconds: fixed duty cycles, the reference and the ideal case, the reset at n = 1, the trained policies, the held-out grid,
-//! time-varying stiffness, robustness, specialised training and command profiles. (The optimal-n and
+//! time-varying stiffness, robustness, specialised training, command profiles and contact transitions. (The optimal-n and
 //! stability sections' claims are checked by `sweep_claims.rs` and `stability_claims.rs` /
 //! `stability_arm_claims.rs` in the core crate, on the same computations.)
 //!
@@ -35,6 +35,9 @@ const HOLD: &[&str] = &[
     "1-DOF: the estimate tracks a jump of k_e",
     "arm: with the supervisor no run diverges",
     "arm: the estimate tracks a jump of k_e",
+    // Section 9 (contact transitions): the premise at the two ends.
+    "At a stiff impact (10000 N/m) impedance control is gentler than admittance",
+    "In soft contact (10 N/m) admittance control is more accurate than impedance after",
 ];
 
 /// Claims the report states and that do not hold here: the findings of docs/CLAIMS.md.
@@ -78,6 +81,16 @@ const FINDINGS: &[&str] = &[
     "arm: on every time-varying profile the estimated map",
     "1-DOF: admittance under the supervisor converges in every run",
     "arm: admittance under the supervisor converges in every run",
+    // Section 9 (contact transitions): issue 18's expectation does not hold for any policy.
+    "Contact, network: keeps admittance's accuracy in soft contact",
+    "Contact, network: keeps impedance's gentleness at a stiff impact",
+    "Contact, network: its median J is within 1.15×",
+    "Contact, estimated map: keeps admittance's accuracy in soft contact",
+    "Contact, estimated map: keeps impedance's gentleness at a stiff impact",
+    "Contact, estimated map: its median J is within 1.15×",
+    "Contact, contact-aware estimated map: keeps admittance's accuracy in soft",
+    "Contact, contact-aware estimated map: keeps impedance's gentleness at a stiff",
+    "Contact, contact-aware estimated map: its median J is within 1.15×",
 ];
 
 #[test]
@@ -90,7 +103,7 @@ fn claims_of_the_full_run_hold_and_findings_are_stated() {
             "reproduce",
             "-q",
             "--only",
-            "fixed,reference,full_duty,trained,heldout,estimation,varying,robustness,specialised,profiles",
+            "fixed,reference,full_duty,trained,heldout,estimation,varying,robustness,specialised,profiles,contact",
             "--out",
         ])
         .arg(&out)
