@@ -1,6 +1,8 @@
 //! The unilateral wall (MODEL §6a) on both plants: oracles for the contact law in the plant, the
 //! sensor and the reference, and the controllers in free space and at impact (issue 18).
 
+#![allow(clippy::float_cmp)] // exact zeros and bit-equal delayed forces are the claims
+
 use impadm::arm::ArmSetup;
 use impadm::contact::{Contact, ContactMetrics};
 use impadm::control::{ControllerKind, Phase};

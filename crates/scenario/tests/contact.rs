@@ -1,6 +1,8 @@
 //! `[environment] contact`, `damping`, `exponent`, `gap` (MODEL §6a), and the shipped policies
 //! in free space and at a stiff impact (issue 18).
 
+#![allow(clippy::float_cmp)] // the values are read back exactly as written
+
 mod common;
 
 use common::{BASE, fails_naming, load_with};
@@ -117,15 +119,12 @@ fn the_shipped_contact_scenario_is_a_hunt_crossley_wall_5_cm_away() {
     assert_eq!(m.contact, Contact::hunt_crossley(1500.0, 1.0, 0.05));
 }
 
+/// Per sample: true force, measured force, duty, the estimate `(k̂, σ_k)` if the policy keeps one.
+type Row = (f64, f64, f64, Option<(f64, f64)>);
+
 /// Runs `spec` on `m` and returns, per sample, the true force, the measured force, the duty and
 /// the policy's stiffness estimate `(k̂, σ_k)` if it keeps one.
-fn trace(
-    m: &impadm::mass::MassSetup,
-    spec: &ControllerSpec,
-) -> (
-    impadm::sim::Outcome,
-    Vec<(f64, f64, f64, Option<(f64, f64)>)>,
-) {
+fn trace(m: &impadm::mass::MassSetup, spec: &ControllerSpec) -> (impadm::sim::Outcome, Vec<Row>) {
     let plant: MassPlant = m.plant();
     let task = m.task();
     let mut c = AnyController::new(m.laws(), spec, &m.sim.timing, "x, ẋ, F̃").unwrap();

@@ -1,6 +1,6 @@
-//! 9. Contact transitions (issue 18, MODEL §6a): approach from free space, impact and loss of
-//! contact against a unilateral Hunt–Crossley wall, on the 1-DOF mass; an approach-speed ×
-//! stiffness grid for the pure controllers, the best fixed n, the network and the estimated
+//! Section 9, contact transitions (issue 18, MODEL §6a): approach from free space, impact and
+//! loss of contact against a unilateral Hunt–Crossley wall, on the 1-DOF mass; an approach-speed
+//! × stiffness grid for the pure controllers, the best fixed n, the network and the estimated
 //! map, on fresh noise seeds.
 
 use super::Ctx;
@@ -129,6 +129,11 @@ fn duty_column(i: u32) -> usize {
         DUTY_STEPS => ADMITTANCE,
         i => FIXED0 + i as usize - 1,
     }
+}
+
+/// Two grid stiffnesses are the same (they are written, not computed).
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * b.abs()
 }
 
 fn median(v: &[f64]) -> f64 {
@@ -438,7 +443,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
     // A table per stiffness.
     for &stiffness in &ks {
         let mut rows = Vec::new();
-        for case in cases.iter().filter(|c| c.stiffness == stiffness) {
+        for case in cases.iter().filter(|c| same(c.stiffness, stiffness)) {
             for (name, c) in shown(case) {
                 rows.push(vec![
                     APPROACHES[case.approach].name.into(),
@@ -499,7 +504,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
 }
 
 fn claims(s: &mut Section, cases: &[Case]) {
-    let at = |k: f64| cases.iter().filter(move |c| c.stiffness == k);
+    let at = |k: f64| cases.iter().filter(move |c| same(c.stiffness, k));
     let name = |c: &Case| APPROACHES[c.approach].name;
     let thesis = "Issue 18's expectation (the thesis names contact transitions as future work, ch. 7, and motivates the framework with servicing a target that must not be pushed away, §4.1).";
     // The two pure controllers at the ends, as the hybrid's premise.

@@ -130,6 +130,8 @@ impl Contact {
             ContactModel::HuntCrossley { damping, exponent } => {
                 let d = x - self.gap;
                 if d > 0.0 {
+                    // p = 1 exactly (the default) skips the power.
+                    #[allow(clippy::float_cmp)]
                     let dp = if exponent == 1.0 { d } else { d.powf(exponent) };
                     -(dp * (k + damping * v)).max(0.0)
                 } else {
