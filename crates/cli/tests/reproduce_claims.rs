@@ -38,6 +38,9 @@ const HOLD: &[&str] = &[
     // Section 9 (contact transitions): the premise at the two ends.
     "At a stiff impact (10000 N/m) impedance control is gentler than admittance",
     "In soft contact (10 N/m) admittance control is more accurate than impedance after",
+    "Contact, arm: at a stiff impact (10000 N/m) impedance control is gentler",
+    "Contact, arm: in soft contact (10 N/m) admittance control is more accurate",
+    "Contact, arm, estimated map: keeps admittance's accuracy in soft contact",
 ];
 
 /// Claims the report states and that do not hold here: the findings of docs/CLAIMS.md.
@@ -81,7 +84,7 @@ const FINDINGS: &[&str] = &[
     "arm: on every time-varying profile the estimated map",
     "1-DOF: admittance under the supervisor converges in every run",
     "arm: admittance under the supervisor converges in every run",
-    // Section 9 (contact transitions): issue 18's expectation does not hold for any policy.
+    // Section 9 (contact transitions): issue 18's expectation holds for no policy on either plant.
     "Contact, network: keeps admittance's accuracy in soft contact",
     "Contact, network: keeps impedance's gentleness at a stiff impact",
     "Contact, network: its median J is within 1.15×",
@@ -91,6 +94,14 @@ const FINDINGS: &[&str] = &[
     "Contact, contact-aware estimated map: keeps admittance's accuracy in soft",
     "Contact, contact-aware estimated map: keeps impedance's gentleness at a stiff",
     "Contact, contact-aware estimated map: its median J is within 1.15×",
+    "Contact, arm, network: keeps admittance's accuracy in soft contact",
+    "Contact, arm, network: keeps impedance's gentleness at a stiff impact",
+    "Contact, arm, network: its median J is within 1.15×",
+    "Contact, arm, estimated map: keeps impedance's gentleness at a stiff impact",
+    "Contact, arm, estimated map: its median J is within 1.15×",
+    "Contact, arm, contact-aware estimated map: keeps admittance's accuracy in",
+    "Contact, arm, contact-aware estimated map: keeps impedance's gentleness at",
+    "Contact, arm, contact-aware estimated map: its median J is within 1.15×",
 ];
 
 #[test]

@@ -1,18 +1,18 @@
 //! Section 9, contact transitions (issue 18, MODEL §6a): approach from free space, impact and
-//! loss of contact against a unilateral Hunt–Crossley wall, on the 1-DOF mass; an approach-speed
-//! × stiffness grid for the pure controllers, the best fixed n, the network and the estimated
-//! map, on fresh noise seeds.
+//! loss of contact against a unilateral Hunt–Crossley wall, on the 1-DOF mass and (a smaller grid)
+//! the arm along its wall's normal; an approach-speed × stiffness grid for the pure controllers,
+//! the best fixed n, the network and the estimated map, on fresh noise seeds.
 
 use super::Ctx;
 use super::experiments::claim;
 use super::fresh_seeds::PENALTY;
 use super::report::{FigureRef, Section, Table};
 use crate::simulate::load_scenario;
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Result, anyhow};
+use impadm::arm::ArmPlant;
 use impadm::contact::{ContactMetrics, SETTLE_BAND_FLOOR, SETTLE_BAND_FRACTION};
 use impadm::control::ControllerSpec;
 use impadm::mass::MassPlant;
-use impadm::mass::MassSetup;
 use impadm::policy::{FixedDuty, Policy};
 use impadm::sim::{FnObserver, Sample};
 use impadm::train::Spread;
@@ -20,7 +20,36 @@ use impadm_plot::{Figure, Panel, Series, save_figure};
 use impadm_scenario::Setup;
 use rayon::prelude::*;
 
-const FILE: &str = "scenarios/contact_mass.toml";
+/// A plant of the section: its scenario file, its name in the report, its grid.
+struct PlantGrid {
+    file: &'static str,
+    /// Prefix of the claims (`""` for the mass, whose claims came first).
+    claim_prefix: &'static str,
+    label: &'static str,
+    /// Stiffnesses (N/m) and approaches (indices of [`APPROACHES`]), full and `--quick`.
+    stiffnesses: (&'static [f64], &'static [f64]),
+    approaches: (&'static [usize], &'static [usize]),
+}
+
+const PLANTS: [PlantGrid; 2] = [
+    PlantGrid {
+        file: "scenarios/contact_mass.toml",
+        claim_prefix: "",
+        label: "1-DOF",
+        stiffnesses: (
+            &[10.0, 100.0, 1000.0, 3000.0, 10_000.0],
+            &[10.0, 1000.0, 10_000.0],
+        ),
+        approaches: (&[0, 1, 2], &[1, 2]),
+    },
+    PlantGrid {
+        file: "scenarios/contact_arm.toml",
+        claim_prefix: "arm, ",
+        label: "arm",
+        stiffnesses: (&[10.0, 1000.0, 10_000.0], &[10.0, 10_000.0]),
+        approaches: (&[1, 2], &[1]),
+    },
+];
 /// The Hunt–Crossley damping per unit stiffness, `λ / k_e` (s/m).
 const DAMPING_PER_STIFFNESS: f64 = 0.5;
 /// The runs of [`FILE`], in file order.
@@ -68,16 +97,21 @@ const APPROACHES: [Approach; 3] = [
 /// The approach of the figures.
 const FIGURE_APPROACH: usize = 1;
 
-fn stiffnesses(ctx: &Ctx) -> Vec<f64> {
-    if ctx.quick {
-        vec![10.0, 1000.0, 10_000.0]
-    } else {
-        vec![10.0, 100.0, 1000.0, 3000.0, 10_000.0]
+impl PlantGrid {
+    fn stiffnesses(&self, ctx: &Ctx) -> &'static [f64] {
+        if ctx.quick {
+            self.stiffnesses.1
+        } else {
+            self.stiffnesses.0
+        }
     }
-}
-
-fn approaches(ctx: &Ctx) -> Vec<usize> {
-    if ctx.quick { vec![1, 2] } else { vec![0, 1, 2] }
+    fn approaches(&self, ctx: &Ctx) -> &'static [usize] {
+        if ctx.quick {
+            self.approaches.1
+        } else {
+            self.approaches.0
+        }
+    }
 }
 
 /// One run's outcome at the wall.
@@ -90,19 +124,29 @@ struct RunAtWall {
 /// A trace for the figures: `(t, wall force, x, x_r)`.
 type Trace = Vec<(f64, f64, f64, f64)>;
 
-fn run_one(setup: &MassSetup, spec: &ControllerSpec, keep: bool) -> Result<(RunAtWall, Trace)> {
-    let n = setup.sim.samples + 1;
-    let (mut w, mut x) = (Vec::with_capacity(n), Vec::with_capacity(n));
-    let mut trace = Vec::new();
-    let mut obs = FnObserver(|s: &Sample<'_, MassPlant>| {
-        w.push(-s.force);
-        x.push(s.position);
-        if keep {
-            trace.push((s.t, -s.force, s.position, s.reference));
+/// Runs `spec` on `setup`, recording the wall's push along the normal (`−F_ext`, arm:
+/// `−n̂ · F_ext`) and the normal position; keeps the trace for a figure if `keep`.
+fn run_one(setup: &Setup, spec: &ControllerSpec, keep: bool) -> Result<(RunAtWall, Trace)> {
+    let mut rows: Vec<(f64, f64, f64, f64)> = Vec::new();
+    let (outcome, dt) = match setup {
+        Setup::Mass(m) => {
+            let mut obs = FnObserver(|s: &Sample<'_, MassPlant>| {
+                rows.push((s.t, -s.force, s.position, s.reference));
+            });
+            (m.run_spec(spec, &mut obs)?, m.sim.timing.sample_period)
         }
-    });
-    let outcome = setup.run_spec(spec, &mut obs)?;
-    let metrics = ContactMetrics::of(setup.sim.timing.sample_period, &w, &x);
+        Setup::Arm(a) => {
+            let n = a.wall().normal();
+            let mut obs = FnObserver(|s: &Sample<'_, ArmPlant>| {
+                rows.push((s.t, -n.dot(&s.force), s.position, s.reference));
+            });
+            (a.run_spec(spec, &mut obs)?, a.sim.timing.sample_period)
+        }
+    };
+    let w: Vec<f64> = rows.iter().map(|r| r.1).collect();
+    let x: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    let metrics = ContactMetrics::of(dt, &w, &x);
+    let trace = if keep { rows } else { Vec::new() };
     Ok((
         RunAtWall {
             metrics,
@@ -115,6 +159,7 @@ fn run_one(setup: &MassSetup, spec: &ControllerSpec, keep: bool) -> Result<(RunA
 /// `runs[c][seed]` for one stiffness and approach: the four policies of [`POLICIES`], then the
 /// fixed duties `0.1 … 0.9`.
 struct Case {
+    plant: usize,
     stiffness: f64,
     approach: usize,
     runs: Vec<Vec<RunAtWall>>,
@@ -196,10 +241,11 @@ impl Case {
     }
 }
 
-fn mass_of(setup: &Setup) -> Result<&MassSetup> {
+/// The contact's gap of `setup` (m).
+fn gap_of(setup: &Setup) -> f64 {
     match setup {
-        Setup::Mass(m) => Ok(m),
-        Setup::Arm(_) => bail!("{FILE}: expected plant = \"mass\""),
+        Setup::Mass(m) => m.contact.gap,
+        Setup::Arm(a) => a.contact.gap,
     }
 }
 
@@ -214,18 +260,24 @@ fn overrides(stiffness: f64, approach: usize, seed: u64) -> Vec<String> {
 }
 
 /// Every run of one case and seed, in column order.
-fn runs_of(ctx: &Ctx, stiffness: f64, approach: usize, seed: u64) -> Result<Vec<RunAtWall>> {
-    let sc = load_scenario(&ctx.data(FILE), &overrides(stiffness, approach, seed))?;
+fn runs_of(
+    ctx: &Ctx,
+    file: &str,
+    stiffness: f64,
+    approach: usize,
+    seed: u64,
+) -> Result<Vec<RunAtWall>> {
+    let sc = load_scenario(&ctx.data(file), &overrides(stiffness, approach, seed))?;
     let mut out = Vec::with_capacity(FIXED0 + DUTY_STEPS as usize - 1);
     for want in POLICIES {
         let run = sc
             .runs
             .iter()
             .find(|r| r.name == want)
-            .ok_or_else(|| anyhow!("{FILE}: no run \"{want}\""))?;
-        out.push(run_one(mass_of(&run.setup)?, &run.controller, false)?.0);
+            .ok_or_else(|| anyhow!("{file}: no run \"{want}\""))?;
+        out.push(run_one(&run.setup, &run.controller, false)?.0);
     }
-    let base = mass_of(&sc.runs[0].setup)?;
+    let base = &sc.runs[0].setup;
     for i in 1..DUTY_STEPS {
         let n = f64::from(i) / f64::from(DUTY_STEPS);
         let spec = ControllerSpec::Hybrid(Policy::Fixed(FixedDuty(n)));
@@ -278,17 +330,25 @@ fn least(case: &Case, value: impl Fn(usize) -> f64) -> String {
 }
 
 /// The figure of one stiffness: wall force and position through impact, seed `seed`.
-fn figure(ctx: &Ctx, stiffness: f64, seed: u64, label: &str) -> Result<FigureRef> {
+fn figure(
+    ctx: &Ctx,
+    grid: &PlantGrid,
+    stiffness: f64,
+    seed: u64,
+    label: &str,
+) -> Result<FigureRef> {
+    let file = grid.file;
     let sc = load_scenario(
-        &ctx.data(FILE),
+        &ctx.data(file),
         &overrides(stiffness, FIGURE_APPROACH, seed),
     )?;
-    let base = mass_of(&sc.runs[0].setup)?.clone();
+    let base = sc.runs[0].setup.clone();
     // The best fixed n of this stiffness and approach on this one seed.
     let case = Case {
+        plant: 0,
         stiffness,
         approach: FIGURE_APPROACH,
-        runs: runs_of(ctx, stiffness, FIGURE_APPROACH, seed)?
+        runs: runs_of(ctx, file, stiffness, FIGURE_APPROACH, seed)?
             .into_iter()
             .map(|r| vec![r])
             .collect(),
@@ -300,7 +360,7 @@ fn figure(ctx: &Ctx, stiffness: f64, seed: u64, label: &str) -> Result<FigureRef
             .runs
             .iter()
             .find(|r| r.name == want)
-            .ok_or_else(|| anyhow!("{FILE}: no run \"{want}\""))?;
+            .ok_or_else(|| anyhow!("{file}: no run \"{want}\""))?;
         specs.push((want.to_string(), run.controller.clone()));
     }
     specs.insert(
@@ -330,7 +390,7 @@ fn figure(ctx: &Ctx, stiffness: f64, seed: u64, label: &str) -> Result<FigureRef
         }
     }
     if let Some((t, xr)) = reference {
-        let gap = base.contact.gap;
+        let gap = gap_of(&base);
         position.push(Series {
             dashed: true,
             color: Some(specs.len()),
@@ -343,22 +403,22 @@ fn figure(ctx: &Ctx, stiffness: f64, seed: u64, label: &str) -> Result<FigureRef
         });
     }
     let dir = ctx.section_dir("contact")?;
-    let stem = format!("impact_{label}");
+    let stem = format!("impact_{}_{label}", grid.label.to_lowercase());
     let png = dir.join(format!("{stem}.png"));
     let fig = Figure {
         title: format!(
-            "{label} contact, k_e = {stiffness} N/m: {}, seed {seed}",
-            APPROACHES[FIGURE_APPROACH].name
+            "{}, {label} contact, k_e = {stiffness} N/m: {}, seed {seed}",
+            grid.label, APPROACHES[FIGURE_APPROACH].name
         ),
         x_label: "t (s)".into(),
         panels: vec![
             Panel {
-                y_label: "wall force −F_ext (N)".into(),
+                y_label: "wall force −n̂·F_ext (N)".into(),
                 series: force,
                 y_range: None,
             },
             Panel {
-                y_label: "x (m)".into(),
+                y_label: "normal position x (m)".into(),
                 series: position,
                 y_range: None,
             },
@@ -370,9 +430,9 @@ fn figure(ctx: &Ctx, stiffness: f64, seed: u64, label: &str) -> Result<FigureRef
         svg: format!("contact/{stem}.svg"),
         png: format!("contact/{stem}.png"),
         caption: format!(
-            "{label} contact (k_e = {stiffness} N/m), {}: the wall's force and the position \
+            "{}, {label} contact (k_e = {stiffness} N/m), {}: the wall's force and the position \
              through impact, first second, noise seed {seed}",
-            APPROACHES[FIGURE_APPROACH].name
+            grid.label, APPROACHES[FIGURE_APPROACH].name
         ),
     })
 }
@@ -380,8 +440,6 @@ fn figure(ctx: &Ctx, stiffness: f64, seed: u64, label: &str) -> Result<FigureRef
 /// 9. Contact transitions.
 pub fn section(ctx: &Ctx) -> Result<Section> {
     let seeds = super::fresh_seeds::seeds(ctx);
-    let ks = stiffnesses(ctx);
-    let aps = approaches(ctx);
     let mut s = Section {
         id: "contact".into(),
         title: "9. Contact transitions: approach, impact, loss of contact".into(),
@@ -389,122 +447,146 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
             "beyond the thesis (its ch. 7 names contact transitions as the open problem; issue 18)"
                 .into(),
         text: format!(
-            "The thesis keeps the robot in contact with a bilateral spring. Here the 1-DOF mass starts at rest 5 cm outside a unilateral wall that only pushes: Hunt–Crossley, F = k_e δ + λ δ δ̇ for penetration δ > 0, clipped at zero (exponent p = 1, λ = {DAMPING_PER_STIFFNESS} s/m · k_e; MODEL §6a). The command moves at constant velocity (a ramp at 0.2 m/s or 1 m/s) or steps, to 0.3 m, 25 cm beyond the wall; runs of 2 s; every nominal parameter of the 1-DOF plant (m̂ = 0.8 kg, friction, 2 ms delay, σ = 1 N noise). J is against the reference of MODEL §6a: the desired impedance against the same unilateral wall from the same gap. Metrics (MODEL §6a): peak force = the largest true wall force; bounces = losses of contact after the first contact, at the 1 ms samples; settling time = from the first contact to the first sample from which the force stays within max({:.0} % of the final force, {SETTLE_BAND_FLOOR} N) of the final force (the mean over the last 10 % of the run); energy = ∫ F dx, the work done on the wall. Every number is the median over noise seeds {} … {} (no training used them). Best fixed n: the n of the 0.1 grid with the lowest median J in that case (it knows the case; the policies do not). The network is weights/mass (trained in bilateral contact only, starting in contact: it has never seen free space); the estimated map reads maps/mass_optimal_wide.csv at its online estimate, with the estimator of section 3b as shipped (it regresses every sample, free space included, and its prior on the offset k_e x_e, 5 N, assumes the spring at rest at the start) and, as \"contact-aware\", told about the wall: samples with |F̃| < 3 N (3σ) are not regressed on and the offset's prior is 1000 N. `scenarios/contact_mass.toml` is one case; `impadm simulate` runs it.",
+            "The thesis keeps the robot in contact with a bilateral spring. Here the 1-DOF mass, and the arm's end effector along its wall's normal n̂, start at rest 5 cm outside a unilateral wall that only pushes: Hunt–Crossley, F = k_e δ + λ δ δ̇ for penetration δ > 0, clipped at zero (exponent p = 1, λ = {DAMPING_PER_STIFFNESS} s/m · k_e; MODEL §6a). The command moves at constant velocity (a ramp at 0.2 m/s or 1 m/s) or steps, to 0.3 m, 25 cm beyond the wall; runs of 2 s; every nominal parameter of the plants (model error, friction, 2 ms delay, σ = 1 N noise). The arm's grid is smaller (10, 1000 and 10 000 N/m; the 1 m/s ramp and the step) to keep the section at seconds. J is against the reference of MODEL §6a: the desired impedance against the same unilateral wall from the same gap. Metrics (MODEL §6a): peak force = the largest true wall force; bounces = losses of contact after the first contact, at the 1 ms samples; settling time = from the first contact to the first sample from which the force stays within max({:.0} % of the final force, {SETTLE_BAND_FLOOR} N) of the final force (the mean over the last 10 % of the run); energy = ∫ F dx, the work done on the wall. Every number is the median over noise seeds {} … {} (no training used them). Best fixed n: the n of the 0.1 grid with the lowest median J in that case (it knows the case; the policies do not). The networks are weights/mass and weights/arm (trained in bilateral contact only, starting in contact: they have never seen free space); the estimated map reads maps/mass_optimal_wide.csv (arm: maps/arm_optimal_wide.csv) at its online estimate, with the estimator of section 3b as shipped (it regresses every sample, free space included, and its prior on the offset k_e x_e, 5 N, assumes the spring at rest at the start) and, as \"contact-aware\", told about the wall: samples with |F̃| < 3 N (3σ) are not regressed on and the offset's prior is 1000 N. `scenarios/contact_mass.toml` and `scenarios/contact_arm.toml` are one case each; `impadm simulate` runs them.",
             100.0 * SETTLE_BAND_FRACTION,
             seeds[0],
             seeds[seeds.len() - 1]
         ),
         ..Section::default()
     };
-    // Every (stiffness, approach, seed) in parallel.
-    let mut jobs: Vec<(usize, usize, u64)> = Vec::new();
-    for k in 0..ks.len() {
-        for &a in &aps {
-            for &sd in &seeds {
-                jobs.push((k, a, sd));
+    // Every (plant, stiffness, approach, seed) in parallel.
+    let mut jobs: Vec<(usize, f64, usize, u64)> = Vec::new();
+    for (p, grid) in PLANTS.iter().enumerate() {
+        for &k in grid.stiffnesses(ctx) {
+            for &a in grid.approaches(ctx) {
+                for &sd in &seeds {
+                    jobs.push((p, k, a, sd));
+                }
             }
         }
     }
     let bar = ctx.task(
-        "runs of the contact grid (14 controllers each)",
+        "runs of the contact grids (14 controllers each)",
         jobs.len() as u64,
     );
     let results = jobs
         .par_iter()
-        .map(|&(k, a, sd)| {
-            let r = runs_of(ctx, ks[k], a, sd);
+        .map(|&(p, k, a, sd)| {
+            let r = runs_of(ctx, PLANTS[p].file, k, a, sd);
             bar.inc(1);
             r
         })
         .collect::<Result<Vec<_>>>()?;
     let mut cases: Vec<Case> = Vec::new();
-    for (k, &stiffness) in ks.iter().enumerate() {
-        for &a in &aps {
-            let per_seed: Vec<&Vec<RunAtWall>> = jobs
-                .iter()
-                .zip(&results)
-                .filter(|(j, _)| j.0 == k && j.1 == a)
-                .map(|(_, r)| r)
-                .collect();
-            let columns = per_seed[0].len();
-            cases.push(Case {
-                stiffness,
-                approach: a,
-                runs: (0..columns)
-                    .map(|c| per_seed.iter().map(|r| r[c]).collect())
-                    .collect(),
-            });
+    for (p, grid) in PLANTS.iter().enumerate() {
+        for &stiffness in grid.stiffnesses(ctx) {
+            for &a in grid.approaches(ctx) {
+                let per_seed: Vec<&Vec<RunAtWall>> = jobs
+                    .iter()
+                    .zip(&results)
+                    .filter(|(j, _)| j.0 == p && same(j.1, stiffness) && j.2 == a)
+                    .map(|(_, r)| r)
+                    .collect();
+                let columns = per_seed[0].len();
+                cases.push(Case {
+                    plant: p,
+                    stiffness,
+                    approach: a,
+                    runs: (0..columns)
+                        .map(|c| per_seed.iter().map(|r| r[c]).collect())
+                        .collect(),
+                });
+            }
         }
     }
-    // Figures: soft, medium, stiff.
-    for (k, label) in [(10.0, "soft"), (1000.0, "medium"), (10_000.0, "stiff")] {
-        s.figures.push(figure(ctx, k, seeds[0], label)?);
-    }
-    // A table per stiffness.
-    for &stiffness in &ks {
-        let mut rows = Vec::new();
-        for case in cases.iter().filter(|c| same(c.stiffness, stiffness)) {
-            for (name, c) in shown(case) {
-                rows.push(vec![
-                    APPROACHES[case.approach].name.into(),
-                    name,
-                    format!("{:.1}", case.median_peak(c)),
-                    format!("{}", case.median_bounces(c)),
-                    fmt_settling(case.median_settling(c)),
-                    fmt_cost(case.median_cost(c)),
-                    format!("{:.3}", case.median_energy(c)),
-                ]);
+    for (p, grid) in PLANTS.iter().enumerate() {
+        // Figures: soft, medium, stiff (those of the plant's grid).
+        for (k, label) in [(10.0, "soft"), (1000.0, "medium"), (10_000.0, "stiff")] {
+            if grid.stiffnesses(ctx).iter().any(|&x| same(x, k)) {
+                s.figures.push(figure(ctx, grid, k, seeds[0], label)?);
             }
+        }
+        // A table per stiffness.
+        for &stiffness in grid.stiffnesses(ctx) {
+            let mut rows = Vec::new();
+            for case in cases
+                .iter()
+                .filter(|c| c.plant == p && same(c.stiffness, stiffness))
+            {
+                for (name, c) in shown(case) {
+                    rows.push(vec![
+                        APPROACHES[case.approach].name.into(),
+                        name,
+                        format!("{:.1}", case.median_peak(c)),
+                        format!("{}", case.median_bounces(c)),
+                        fmt_settling(case.median_settling(c)),
+                        fmt_cost(case.median_cost(c)),
+                        format!("{:.3}", case.median_energy(c)),
+                    ]);
+                }
+            }
+            s.tables.push(Table {
+                caption: format!(
+                    "{}, k_e = {stiffness} N/m: medians over {} fresh noise seeds",
+                    grid.label,
+                    seeds.len()
+                ),
+                header: [
+                    "approach",
+                    "controller",
+                    "peak force (N)",
+                    "bounces",
+                    "settling time (s)",
+                    "J (m² s)",
+                    "energy into the wall (J)",
+                ]
+                .map(String::from)
+                .to_vec(),
+                rows,
+            });
         }
         s.tables.push(Table {
             caption: format!(
-                "k_e = {stiffness} N/m: medians over {} fresh noise seeds",
-                seeds.len()
+                "{}: which controller is best where (medians; ties listed)",
+                grid.label
             ),
             header: [
+                "k_e (N/m)",
                 "approach",
-                "controller",
-                "peak force (N)",
-                "bounces",
-                "settling time (s)",
-                "J (m² s)",
-                "energy into the wall (J)",
+                "lowest J",
+                "lowest peak force",
+                "fewest bounces",
             ]
             .map(String::from)
             .to_vec(),
-            rows,
+            rows: cases
+                .iter()
+                .filter(|c| c.plant == p)
+                .map(|c| {
+                    vec![
+                        format!("{}", c.stiffness),
+                        APPROACHES[c.approach].name.into(),
+                        least(c, |i| c.median_cost(i)),
+                        least(c, |i| c.median_peak(i)),
+                        least(c, |i| c.median_bounces(i)),
+                    ]
+                })
+                .collect(),
         });
+        let mine: Vec<&Case> = cases.iter().filter(|c| c.plant == p).collect();
+        claims(&mut s, grid, &mine);
     }
-    s.tables.push(Table {
-        caption: "Which controller is best where (medians; ties listed)".into(),
-        header: [
-            "k_e (N/m)",
-            "approach",
-            "lowest J",
-            "lowest peak force",
-            "fewest bounces",
-        ]
-        .map(String::from)
-        .to_vec(),
-        rows: cases
-            .iter()
-            .map(|c| {
-                vec![
-                    format!("{}", c.stiffness),
-                    APPROACHES[c.approach].name.into(),
-                    least(c, |i| c.median_cost(i)),
-                    least(c, |i| c.median_peak(i)),
-                    least(c, |i| c.median_bounces(i)),
-                ]
-            })
-            .collect(),
-    });
-    claims(&mut s, &cases);
     Ok(s)
 }
 
-fn claims(s: &mut Section, cases: &[Case]) {
-    let at = |k: f64| cases.iter().filter(move |c| same(c.stiffness, k));
+fn claims(s: &mut Section, grid: &PlantGrid, cases: &[&Case]) {
+    let prefix = grid.claim_prefix;
+    let (at_lead, in_lead) = if prefix.is_empty() {
+        ("At", "In")
+    } else {
+        ("Contact, arm: at", "Contact, arm: in")
+    };
+    let at = |k: f64| cases.iter().copied().filter(move |c| same(c.stiffness, k));
     let name = |c: &Case| APPROACHES[c.approach].name;
     let thesis = "Issue 18's expectation (the thesis names contact transitions as future work, ch. 7, and motivates the framework with servicing a target that must not be pushed away, §4.1).";
     // The two pure controllers at the ends, as the hybrid's premise.
@@ -534,13 +616,13 @@ fn claims(s: &mut Section, cases: &[Case]) {
     };
     let join = |v: Vec<String>| v.join("; ");
     s.claims.push(claim(
-        &format!("At a stiff impact ({STIFFEST} N/m) impedance control is gentler than admittance: for every approach its median peak force and its median number of bounces are no higher."),
+        &format!("{at_lead} a stiff impact ({STIFFEST} N/m) impedance control is gentler than admittance: for every approach its median peak force and its median number of bounces are no higher."),
         thesis,
         join(stiff.iter().map(|c| peaks(c, IMPEDANCE, ADMITTANCE)).collect()),
         !stiff.is_empty() && stiff.iter().all(|c| gentle(c, IMPEDANCE, ADMITTANCE)),
     ));
     s.claims.push(claim(
-        &format!("In soft contact ({SOFTEST} N/m) admittance control is more accurate than impedance after an approach: for every approach its median J is lower."),
+        &format!("{in_lead} soft contact ({SOFTEST} N/m) admittance control is more accurate than impedance after an approach: for every approach its median J is lower."),
         thesis,
         join(soft.iter().map(|c| costs(c, ADMITTANCE, IMPEDANCE)).collect()),
         !soft.is_empty() && soft.iter().all(|c| c.median_cost(ADMITTANCE) < c.median_cost(IMPEDANCE)),
@@ -551,13 +633,13 @@ fn claims(s: &mut Section, cases: &[Case]) {
         (CONTACT_AWARE, "contact-aware estimated map"),
     ] {
         s.claims.push(claim(
-            &format!("Contact, {label}: keeps admittance's accuracy in soft contact: at {SOFTEST} N/m its median J is within {COMPARABLE}× of admittance's for every approach."),
+            &format!("Contact, {prefix}{label}: keeps admittance's accuracy in soft contact: at {SOFTEST} N/m its median J is within {COMPARABLE}× of admittance's for every approach."),
             thesis,
             join(soft.iter().map(|c| costs(c, policy, ADMITTANCE)).collect()),
             !soft.is_empty() && soft.iter().all(|c| c.median_cost(policy) <= COMPARABLE * c.median_cost(ADMITTANCE)),
         ));
         s.claims.push(claim(
-            &format!("Contact, {label}: keeps impedance's gentleness at a stiff impact: at {STIFFEST} N/m, for every approach, no more bounces and no higher peak force than pure impedance (medians)."),
+            &format!("Contact, {prefix}{label}: keeps impedance's gentleness at a stiff impact: at {STIFFEST} N/m, for every approach, no more bounces and no higher peak force than pure impedance (medians)."),
             thesis,
             join(stiff.iter().map(|c| peaks(c, policy, IMPEDANCE)).collect()),
             !stiff.is_empty() && stiff.iter().all(|c| gentle(c, policy, IMPEDANCE)),
@@ -577,7 +659,7 @@ fn claims(s: &mut Section, cases: &[Case]) {
             })
             .collect();
         s.claims.push(claim(
-            &format!("Contact, {label}: its median J is within {COMPARABLE}× of the best fixed n's in every case of the grid."),
+            &format!("Contact, {prefix}{label}: its median J is within {COMPARABLE}× of the best fixed n's in every case of the grid."),
             thesis,
             if all_close.is_empty() {
                 format!("all {} cases within", cases.len())
