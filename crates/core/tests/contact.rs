@@ -285,3 +285,21 @@ fn the_arm_meets_its_wall_along_the_normal_and_is_never_pulled() {
         m.final_force
     );
 }
+
+#[test]
+fn training_and_the_stability_analysis_refuse_a_unilateral_wall() {
+    // Their kernels and period maps model the bilateral spring only (MODEL §6a).
+    let mut s = MassSetup::nominal(1000.0);
+    s.contact = Contact::spring_damper(10.0, GAP);
+    let e = impadm::stability::linear_setup(&s).unwrap_err();
+    assert_eq!(e.field, "environment.contact");
+    let mut set = impadm::train::TrainingSet::thesis_mass();
+    if let impadm::train::PlantTemplate::Mass(t) = &mut set.plant {
+        t.contact = Contact::hunt_crossley(0.0, 1.0, 0.0);
+    }
+    let e = set.validate().unwrap_err();
+    assert_eq!(e.field, "environment.contact");
+    // The bilateral default passes both.
+    assert!(impadm::stability::linear_setup(&MassSetup::nominal(1000.0)).is_ok());
+    assert!(impadm::train::TrainingSet::thesis_mass().validate().is_ok());
+}
