@@ -55,6 +55,7 @@ pub fn all() -> Vec<Experiment> {
             "stability maps",
             super::stability_maps::stability_maps,
         ),
+        ("contact", "contact transitions", super::contact::section),
     ]
 }
 
