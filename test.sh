@@ -43,6 +43,7 @@ for d in mujoco/tests python/tests; do
   if [ -d "$d" ]; then suites+=("$d"); fi
 done
 echo "== pytest ${suites[*]}"
-# The CLI binary that cargo test built, for the tests that compare with `impadm simulate`.
-IMPADM_BIN="${IMPADM_BIN:-$PWD/target/debug/impadm}" "$venv/bin/python" -m pytest -q "${suites[@]}"
+# The CLI binary that cargo test built, for the tests that compare with `impadm simulate`
+# (in CARGO_TARGET_DIR when that is set).
+IMPADM_BIN="${IMPADM_BIN:-${CARGO_TARGET_DIR:-$PWD/target}/debug/impadm}" "$venv/bin/python" -m pytest -q "${suites[@]}"
 echo "== Python part: $(( $(date +%s) - start )) s (venv, build, pytest)"
