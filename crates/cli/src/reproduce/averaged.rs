@@ -3,96 +3,39 @@
 
 use super::Ctx;
 use super::experiments::claim;
+use super::nominal::Plant;
 use super::report::{FigureRef, Section, Table};
 use anyhow::{Result, anyhow};
-use impadm::arm::ArmSetup;
-use impadm::control::{ControllerKind, Mixing};
-use impadm::mass::MassSetup;
-use impadm::profile::CommandProfile;
-use impadm::stability::{arm_period_map, period_map};
+use impadm::control::Mixing;
 use impadm::train::Spread;
 use impadm_plot::{Figure, Panel, Series, save_figure};
 use rayon::prelude::*;
 
 const MIXINGS: [Mixing; 2] = [Mixing::Switch, Mixing::Average];
 
-#[derive(Clone, Copy, PartialEq)]
-enum Plant {
-    Mass,
-    Arm,
-}
-
-impl Plant {
-    fn label(self) -> &'static str {
-        match self {
-            Plant::Mass => "1-DOF",
-            Plant::Arm => "arm",
+/// The first stiffness of `grid` with `ρ ≥ 1` for `mixing` at `duty`, refined by bisection to
+/// 1 N/m against the grid point before it (`None`: stable on the whole grid).
+fn first_unstable(plant: Plant, duty: f64, mixing: Mixing, grid: &[f64]) -> Result<Option<f64>> {
+    let rho: Vec<f64> = grid
+        .par_iter()
+        .map(|&k| plant.rho(k, duty, |t| t.mixing = mixing))
+        .collect::<Result<_>>()?;
+    let Some(i) = rho.iter().position(|&r| r >= 1.0) else {
+        return Ok(None);
+    };
+    if i == 0 {
+        return Ok(Some(grid[0]));
+    }
+    let (mut a, mut b) = (grid[i - 1], grid[i]);
+    while b - a > 1.0 {
+        let m = 0.5 * (a + b);
+        if plant.rho(m, duty, |t| t.mixing = mixing)? < 1.0 {
+            a = m;
+        } else {
+            b = m;
         }
     }
-
-    /// `J` of one run (infinite if it did not finish).
-    fn cost(self, ke: f64, duty: f64, mixing: Mixing, seed: u64, step: f64) -> Result<f64> {
-        let kind = ControllerKind::Hybrid { duty };
-        let outcome = match self {
-            Plant::Mass => {
-                let mut s = MassSetup::nominal(ke);
-                s.sim.seed = seed;
-                s.sim.timing.mixing = mixing;
-                s.command = CommandProfile::step(step);
-                s.run(kind)?
-            }
-            Plant::Arm => {
-                let mut s = ArmSetup::nominal(ke);
-                s.sim.seed = seed;
-                s.sim.timing.mixing = mixing;
-                s.command = CommandProfile::step(step);
-                s.run(kind)?
-            }
-        };
-        Ok(outcome.cost.unwrap_or(f64::INFINITY))
-    }
-
-    /// `ρ` of the period map (exact for the mass, linearised for the arm), δ = 20 ms,
-    /// T_d = 2 ms, Coulomb friction and noise off.
-    fn rho(self, ke: f64, duty: f64, mixing: Mixing) -> Result<f64> {
-        Ok(match self {
-            Plant::Mass => {
-                let mut s = MassSetup::nominal(ke);
-                s.sim.timing.mixing = mixing;
-                period_map(&s, duty)?.spectral_radius()
-            }
-            Plant::Arm => {
-                let mut s = ArmSetup::nominal(ke);
-                s.sim.timing.mixing = mixing;
-                arm_period_map(&s, duty)?.map.spectral_radius()
-            }
-        })
-    }
-
-    /// The first stiffness of `grid` with `ρ ≥ 1`, refined by bisection to 1 N/m against the
-    /// grid point before it (`None`: stable on the whole grid).
-    fn first_unstable(self, duty: f64, mixing: Mixing, grid: &[f64]) -> Result<Option<f64>> {
-        let rho: Vec<f64> = grid
-            .par_iter()
-            .map(|&k| self.rho(k, duty, mixing))
-            .collect::<Result<_>>()?;
-        let Some(i) = rho.iter().position(|&r| r >= 1.0) else {
-            return Ok(None);
-        };
-        if i == 0 {
-            return Ok(Some(grid[0]));
-        }
-        let (mut a, mut b) = (grid[i - 1], grid[i]);
-        while b - a > 1.0 {
-            let m = 0.5 * (a + b);
-            if self.rho(m, duty, mixing)? < 1.0 {
-                a = m;
-            } else {
-                b = m;
-            }
-        }
-        Ok(Some(b))
-    }
+    Ok(Some(b))
 }
 
 fn k_text(k: Option<f64>, top: f64) -> String {
@@ -136,11 +79,11 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
     let mut rows = Vec::new();
     let mut first = std::collections::HashMap::new();
     for plant in [Plant::Mass, Plant::Arm] {
-        let adm = plant.first_unstable(1.0, Mixing::Switch, &grid)?;
+        let adm = first_unstable(plant, 1.0, Mixing::Switch, &grid)?;
         first.insert((plant.label(), 100), (adm, adm));
         for &n in duties {
-            let sw = plant.first_unstable(n, Mixing::Switch, &grid)?;
-            let av = plant.first_unstable(n, Mixing::Average, &grid)?;
+            let sw = first_unstable(plant, n, Mixing::Switch, &grid)?;
+            let av = first_unstable(plant, n, Mixing::Average, &grid)?;
             first.insert((plant.label(), (n * 100.0).round() as u32), (sw, av));
             rows.push(vec![
                 plant.label().into(),
@@ -175,7 +118,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
         .map(|(name, n, m)| {
             let rho: Vec<f64> = grid
                 .par_iter()
-                .map(|&k| plant.rho(k, n, m))
+                .map(|&k| plant.rho(k, n, |t| t.mixing = m))
                 .collect::<Result<_>>()?;
             Ok(Series::new(&name, grid.clone(), rho))
         })
@@ -233,8 +176,9 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
                 let j: Vec<f64> = seeds
                     .par_iter()
                     .map(|&seed| -> Result<f64> {
-                        Ok(plant.cost(ke, n, Mixing::Switch, seed, 0.5)?
-                            + plant.cost(ke, n, Mixing::Switch, seed, -0.5)?)
+                        let switch = |t: &mut impadm::Timing| t.mixing = Mixing::Switch;
+                        Ok(plant.cost(ke, n, switch, seed, 0.5)?
+                            + plant.cost(ke, n, switch, seed, -0.5)?)
                     })
                     .collect::<Result<_>>()?;
                 Ok(Spread::of(&j).median)
@@ -258,8 +202,9 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
                     .par_iter()
                     .map(|&seed| -> Result<[f64; 2]> {
                         let j = |m| -> Result<f64> {
-                            Ok(plant.cost(ke, n, m, seed, 0.5)?
-                                + plant.cost(ke, n, m, seed, -0.5)?)
+                            let mix = |t: &mut impadm::Timing| t.mixing = m;
+                            Ok(plant.cost(ke, n, mix, seed, 0.5)?
+                                + plant.cost(ke, n, mix, seed, -0.5)?)
                         };
                         Ok([j(MIXINGS[0])?, j(MIXINGS[1])?])
                     })

@@ -3,87 +3,42 @@
 
 use super::Ctx;
 use super::experiments::claim;
+use super::nominal::Plant;
 use super::report::{FigureRef, Section, Table};
 use anyhow::{Result, anyhow};
-use impadm::arm::ArmSetup;
-use impadm::control::{ControllerKind, FullDuty};
-use impadm::mass::MassSetup;
-use impadm::stability::{arm_period_map, period_map};
+use impadm::control::FullDuty;
 use impadm::train::Spread;
 use impadm_plot::{Figure, Panel, Series, save_figure};
 use rayon::prelude::*;
 
 const SEMANTICS: [FullDuty; 2] = [FullDuty::Admittance, FullDuty::Reset];
 
-/// One of the thesis's two nominal plants.
-#[derive(Clone, Copy, PartialEq)]
-enum Plant {
-    Mass,
-    Arm,
+/// `J` of the hybrid at `n = 1` (infinite if the run did not finish).
+fn cost_at(plant: Plant, ke: f64, full_duty: FullDuty, seed: u64) -> Result<f64> {
+    plant.cost(ke, 1.0, |t| t.full_duty = full_duty, seed, 0.5)
 }
 
-impl Plant {
-    fn label(self) -> &'static str {
-        match self {
-            Plant::Mass => "1-DOF",
-            Plant::Arm => "arm",
+/// `ρ` of the period map at `n = 1`.
+fn rho_at(plant: Plant, ke: f64, full_duty: FullDuty) -> Result<f64> {
+    plant.rho(ke, 1.0, |t| t.full_duty = full_duty)
+}
+
+/// The lowest stiffness with `ρ ≥ 1` in `[lo, hi]`, to 1 N/m, assuming one crossing
+/// (`None` if `ρ(hi) < 1`).
+fn first_unstable(plant: Plant, full_duty: FullDuty, lo: f64, hi: f64) -> Result<Option<f64>> {
+    if rho_at(plant, hi, full_duty)? < 1.0 {
+        return Ok(None);
+    }
+    let (mut a, mut b) = (lo, hi);
+    while b - a > 1.0 {
+        let m = 0.5 * (a + b);
+        if rho_at(plant, m, full_duty)? < 1.0 {
+            a = m;
+        } else {
+            b = m;
         }
     }
-
-    /// `J` of the hybrid at `n = 1` (infinite if the run did not finish).
-    fn cost(self, ke: f64, full_duty: FullDuty, seed: u64) -> Result<f64> {
-        let kind = ControllerKind::Hybrid { duty: 1.0 };
-        let outcome = match self {
-            Plant::Mass => {
-                let mut s = MassSetup::nominal(ke);
-                s.sim.seed = seed;
-                s.sim.timing.full_duty = full_duty;
-                s.run(kind)?
-            }
-            Plant::Arm => {
-                let mut s = ArmSetup::nominal(ke);
-                s.sim.seed = seed;
-                s.sim.timing.full_duty = full_duty;
-                s.run(kind)?
-            }
-        };
-        Ok(outcome.cost.unwrap_or(f64::INFINITY))
-    }
-
-    /// `ρ` of the period map at `n = 1` (exact for the mass, linearised for the arm), with the
-    /// thesis's 2 ms delay and δ = 20 ms, friction and noise off.
-    fn rho(self, ke: f64, full_duty: FullDuty) -> Result<f64> {
-        Ok(match self {
-            Plant::Mass => {
-                let mut s = MassSetup::nominal(ke);
-                s.sim.timing.full_duty = full_duty;
-                period_map(&s, 1.0)?.spectral_radius()
-            }
-            Plant::Arm => {
-                let mut s = ArmSetup::nominal(ke);
-                s.sim.timing.full_duty = full_duty;
-                arm_period_map(&s, 1.0)?.map.spectral_radius()
-            }
-        })
-    }
-
-    /// The lowest stiffness with `ρ ≥ 1` in `[lo, hi]`, to 1 N/m, assuming one crossing
-    /// (`None` if `ρ(hi) < 1`).
-    fn first_unstable(self, full_duty: FullDuty, lo: f64, hi: f64) -> Result<Option<f64>> {
-        if self.rho(hi, full_duty)? < 1.0 {
-            return Ok(None);
-        }
-        let (mut a, mut b) = (lo, hi);
-        while b - a > 1.0 {
-            let m = 0.5 * (a + b);
-            if self.rho(m, full_duty)? < 1.0 {
-                a = m;
-            } else {
-                b = m;
-            }
-        }
-        Ok(Some(b))
-    }
+    Ok(Some(b))
 }
 
 /// Per-seed costs at `ke`: `[admittance, reset]`, each over `seeds`.
@@ -91,7 +46,7 @@ fn costs(plant: Plant, ke: f64, seeds: &[u64]) -> Result<[Vec<f64>; 2]> {
     let run = |fd: FullDuty| -> Result<Vec<f64>> {
         seeds
             .par_iter()
-            .map(|&seed| plant.cost(ke, fd, seed))
+            .map(|&seed| cost_at(plant, ke, fd, seed))
             .collect()
     };
     Ok([run(FullDuty::Admittance)?, run(FullDuty::Reset)?])
@@ -214,7 +169,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
     for plant in [Plant::Mass, Plant::Arm] {
         let rho: Vec<Vec<f64>> = SEMANTICS
             .iter()
-            .map(|&fd| grid.par_iter().map(|&k| plant.rho(k, fd)).collect())
+            .map(|&fd| grid.par_iter().map(|&k| rho_at(plant, k, fd)).collect())
             .collect::<Result<_>>()?;
         // Bisect between the last stable and the first unstable grid stiffness.
         let first: Vec<Option<f64>> = SEMANTICS
@@ -222,8 +177,8 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
             .zip(&rho)
             .map(|(&fd, r)| match r.iter().position(|&x| x >= 1.0) {
                 Some(0) => Ok(Some(grid[0])),
-                Some(i) => plant.first_unstable(fd, grid[i - 1], grid[i]),
-                None => plant.first_unstable(fd, grid[grid.len() - 1], 40000.0),
+                Some(i) => first_unstable(plant, fd, grid[i - 1], grid[i]),
+                None => first_unstable(plant, fd, grid[grid.len() - 1], 40000.0),
             })
             .collect::<Result<_>>()?;
         boundary.push((plant, first));
@@ -263,7 +218,7 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
             ),
             soft.1 < soft.0 && soft.2 >= majority,
         ));
-        let rho3200 = |fd: usize| plant.rho(3200.0, SEMANTICS[fd]);
+        let rho3200 = |fd: usize| rho_at(*plant, 3200.0, SEMANTICS[fd]);
         let (r0, r1) = (rho3200(0)?, rho3200(1)?);
         s.claims.push(claim(
             &format!("{label}: the reset makes n = 1 better behaved than pure admittance in stiff contact (3200 N/m, figs 2.9–2.10): lower median J, lower J on at least 80 % of the seeds, and faster decay (lower ρ)."),

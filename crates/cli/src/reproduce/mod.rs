@@ -8,6 +8,7 @@ mod experiments;
 mod fresh_seeds;
 mod full_duty;
 mod heldout;
+mod nominal;
 mod profiles;
 mod reference;
 mod report;
