@@ -7,7 +7,8 @@ matplotlib is optional and adds the plots.) Runs the three experiments of
 `impadm_mujoco/experiments.py` in impadm's simulator and in MuJoCo and writes
 `OUT/index.md` (tables, each claim's verdict in both simulators), `OUT/results.json` (every
 number) and, with matplotlib, `OUT/*.png`. 385 s measured on 2 cores shared with builds (load
-4-8); `--quick` runs a reduced set (the 1-DOF cases, a 4 × 6 map, 2 seeds): 84 s, same load.
+4-8); `--quick` runs a reduced set (the 1-DOF cases, a 4 × 6 map, 2 seeds): 84 s at that load,
+17 s on an idle machine.
 """
 
 from __future__ import annotations
@@ -164,7 +165,7 @@ def plots(out: Path, res: dict) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, type=Path, help="output folder (created; must not exist or be empty)")
-    ap.add_argument("--quick", action="store_true", help="a reduced set: the 1-DOF cases, a 4 x 6 map, 2 seeds (84 s measured)")
+    ap.add_argument("--quick", action="store_true", help="a reduced set: the 1-DOF cases, a 4 x 6 map, 2 seeds (17 s measured idle)")
     args = ap.parse_args()
     if args.out.exists() and any(args.out.iterdir()):
         print(f"error: --out {args.out}: the folder exists and is not empty", file=sys.stderr)

@@ -70,8 +70,11 @@ class DelayLine:
         raise ValueError(f"sensor.delay = {self.delay} s is longer than the delay line holds")
 
 
-def run(scenario, run=None, *, physics_substeps: int = 20, noise_seed: int = 1, impadm=None) -> CoSimResult:
-    """Runs one run of `scenario` (path, TOML text or dict, as `impadm` takes it) in MuJoCo."""
+def run(scenario, run=None, *, physics_substeps: int = 20, noise_seed: int = 1, impadm=None, ideal=None) -> CoSimResult:
+    """Runs one run of `scenario` (path, TOML text or dict, as `impadm` takes it) in MuJoCo.
+
+    `ideal` is impadm's own `simulate` result of the same run, if the caller has it already
+    (its reference x_r is the cost's); otherwise it is computed here."""
     import mujoco
 
     if impadm is None:
@@ -80,7 +83,8 @@ def run(scenario, run=None, *, physics_substeps: int = 20, noise_seed: int = 1, 
     index = _index(resolved, run)
     spec = resolved[index]
     ctl = impadm.Controller(scenario, run=index)
-    ideal = impadm.simulate(scenario, run=index)
+    if ideal is None:
+        ideal = impadm.simulate(scenario, run=index)
     T = float(spec["timing"]["sample_period"])
     N = int(round(float(spec["duration"]) / T))
     dt = T / physics_substeps

@@ -57,7 +57,7 @@ def _job(args):
     sc, seed = args
     sc = dict(sc, seed=seed)
     own = impadm.simulate(sc, run=0)
-    mj = cosim.run(sc, 0, noise_seed=seed)
+    mj = cosim.run(sc, 0, noise_seed=seed, ideal=own)
     return own.cost, mj.cost, mj.status
 
 

@@ -39,6 +39,25 @@ def _num(x: float) -> str:
     return repr(float(x))
 
 
+def _friction(viscous: float, coulomb: float, timestep: float) -> str:
+    """A joint's viscous and dry friction attributes (MODEL §4 / eq 3.19)."""
+    return (
+        f'damping="{_num(viscous)}" frictionloss="{_num(coulomb)}" '
+        f'solreffriction="{_num(FRICTION_TIMECONST_STEPS * timestep)} 1"'
+    )
+
+
+def _wall_tendon(ke: float) -> str:
+    """The wall: a tendon spring from the tool to the far anchor, at rest at the contact."""
+    return f"""  <tendon>
+    <spatial name="wall" stiffness="{_num(ke)}" springlength="{_num(ANCHOR_DISTANCE)}">
+      <site site="tool"/>
+      <site site="anchor"/>
+    </spatial>
+  </tendon>
+"""
+
+
 def mass_xml(run: dict, timestep: float, integrator: str = INTEGRATOR) -> str:
     """The 1-DOF plant of MODEL §4 against a wall at x = 0 (pushing into it is +x)."""
     m = run["mass"]
@@ -49,18 +68,12 @@ def mass_xml(run: dict, timestep: float, integrator: str = INTEGRATOR) -> str:
   <worldbody>
     <site name="anchor" pos="{_num(ANCHOR_DISTANCE)} 0 0"/>
     <body name="mass" pos="0 0 0">
-      <joint name="x" type="slide" axis="1 0 0" damping="{_num(m['viscous'])}" frictionloss="{_num(m['coulomb'])}" solreffriction="{_num(FRICTION_TIMECONST_STEPS * timestep)} 1"/>
+      <joint name="x" type="slide" axis="1 0 0" {_friction(m['viscous'], m['coulomb'], timestep)}/>
       <inertial pos="0 0 0" mass="{_num(m['mass'])}" diaginertia="1e-3 1e-3 1e-3"/>
       <site name="tool" pos="0 0 0"/>
     </body>
   </worldbody>
-  <tendon>
-    <spatial name="wall" stiffness="{_num(ke)}" springlength="{_num(ANCHOR_DISTANCE)}">
-      <site site="tool"/>
-      <site site="anchor"/>
-    </spatial>
-  </tendon>
-  <actuator>
+{_wall_tendon(ke)}  <actuator>
     <motor name="drive" joint="x" gear="1"/>
   </actuator>
 </mujoco>
@@ -97,10 +110,7 @@ def arm_xml(run: dict, timestep: float, integrator: str = INTEGRATOR) -> str:
     m1, c1, i1 = _link_inertial(a["link_mass_1"], a["point_mass_1"], l1)
     m2, c2, i2 = _link_inertial(a["link_mass_2"], a["point_mass_2"], l2)
     anchor = g["contact_point"] + ANCHOR_DISTANCE * g["normal"]
-    joint = (
-        f'damping="{_num(a["viscous"])}" frictionloss="{_num(a["coulomb"])}" '
-        f'solreffriction="{_num(FRICTION_TIMECONST_STEPS * timestep)} 1"'
-    )
+    joint = _friction(a["viscous"], a["coulomb"], timestep)
     return f"""<mujoco model="impadm_arm">
   <compiler angle="radian"/>
   <option timestep="{_num(timestep)}" gravity="0 {_num(-a['gravity'])} 0" integrator="{integrator}"/>
@@ -116,13 +126,7 @@ def arm_xml(run: dict, timestep: float, integrator: str = INTEGRATOR) -> str:
       </body>
     </body>
   </worldbody>
-  <tendon>
-    <spatial name="wall" stiffness="{_num(ke)}" springlength="{_num(ANCHOR_DISTANCE)}">
-      <site site="tool"/>
-      <site site="anchor"/>
-    </spatial>
-  </tendon>
-  <actuator>
+{_wall_tendon(ke)}  <actuator>
     <motor name="drive1" joint="q1" gear="1"/>
     <motor name="drive2" joint="q2" gear="1"/>
   </actuator>

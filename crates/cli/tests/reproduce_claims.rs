@@ -32,11 +32,9 @@ const HOLD: &[&str] = &[
     // Section 2b (averaged control).
     "1-DOF: averaged control is less stable than pure admittance",
     "1-DOF: switching is more stable than averaging at the same n",
-    "1-DOF: averaged control does not give results as good as switching",
     "1-DOF: averaged control does not interpolate between the laws",
     "arm: averaged control is less stable than pure admittance",
     "arm: switching is more stable than averaging at the same n",
-    "arm: averaged control does not give results as good as switching",
     "arm: averaged control does not interpolate between the laws",
     "The reference settles at the desired impedance's equilibrium",
     "Without uncertainty, delay and uncompensated friction, impedance control",
@@ -111,6 +109,9 @@ const FINDINGS: &[&str] = &[
     "Contact, arm, contact-aware estimated map: keeps admittance's accuracy in",
     "Contact, arm, contact-aware estimated map: keeps impedance's gentleness at",
     "Contact, arm, contact-aware estimated map: its median J is within 1.15×",
+    // Section 2b: in soft contact averaged control (≈ admittance) beats switching at n < 1.
+    "1-DOF: averaged control does not give results as good as switching",
+    "arm: averaged control does not give results as good as switching",
 ];
 
 #[test]

@@ -292,11 +292,6 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
             format!("first unstable k_e, switching vs averaged (N/m): {}", cmp.join("; ")),
             switch_more,
         ));
-        let contact: Vec<f64> = stiffnesses
-            .iter()
-            .copied()
-            .filter(|&k| k >= 1000.0)
-            .collect();
         let lines: Vec<String> = stiffnesses
             .iter()
             .map(|&ke| {
@@ -306,13 +301,13 @@ pub fn section(ctx: &Ctx) -> Result<Section> {
                 )
             })
             .collect();
-        let better = !contact.is_empty()
-            && contact.iter().all(|&ke| {
-                let ((js, _), (ja, _)) = best[&(label, ke as u64)];
-                js < ja
-            });
+        // Every stiffness tested, soft contact included: the thesis's sentence has no exception.
+        let better = stiffnesses.iter().all(|&ke| {
+            let ((js, _), (ja, _)) = best[&(label, ke as u64)];
+            js < ja
+        });
         s.claims.push(claim(
-            &format!("{label}: averaged control does not give results as good as switching (§2.6.1): at the intermediate and stiff walls tested the best switching n has a lower median J than the best averaged n."),
+            &format!("{label}: averaged control does not give results as good as switching (§2.6.1): at every stiffness tested the best switching n has a lower median J than the best averaged n."),
             "Averaged control does not provide good results (paraphrased, after Ott et al.).",
             format!("best over n = {}: {}", duties.iter().map(|n| format!("{n:.1}")).collect::<Vec<_>>().join(", "), lines.join("; ")),
             better,
