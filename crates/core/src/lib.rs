@@ -47,6 +47,7 @@ pub mod plant;
 pub mod policy;
 pub mod profile;
 pub mod reference;
+pub mod safety;
 pub mod sensor;
 pub mod setup;
 pub mod sim;

@@ -39,6 +39,44 @@ pub struct SimConfig {
     pub stream: u64,
     /// A run whose normal displacement, or whose reference, exceeds this bound (m) is unstable.
     pub divergence_bound: f64,
+    /// A sensor fault injected into the measured force (for testing the safety layer).
+    pub glitch: Option<SensorGlitch>,
+}
+
+/// What an injected sensor fault does to the measured force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GlitchKind {
+    /// Every component reads NaN.
+    Nan,
+    /// The reading freezes at its value at the fault's start, stamped with that time (a stale
+    /// measurement).
+    Freeze,
+}
+
+/// A sensor fault over `[start, start + duration)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorGlitch {
+    /// What the fault does.
+    pub kind: GlitchKind,
+    /// When it starts (s).
+    pub start: f64,
+    /// How long it lasts (s).
+    pub duration: f64,
+}
+
+impl SensorGlitch {
+    /// Whether sample time `t` lies within the fault.
+    #[inline]
+    pub fn active(&self, t: f64) -> bool {
+        t >= self.start && t < self.start + self.duration
+    }
+
+    /// Checks start and duration (finite, non-negative; positive duration).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        crate::error::non_negative("glitch.start", self.start)?;
+        positive("glitch.duration", self.duration)?;
+        Ok(())
+    }
 }
 
 impl SimConfig {
@@ -51,6 +89,7 @@ impl SimConfig {
             seed: 0,
             stream: 0,
             divergence_bound: 10.0,
+            glitch: None,
         }
     }
 
@@ -59,6 +98,9 @@ impl SimConfig {
     /// line is allocated, so a huge delay is an error, not a failed allocation).
     pub fn validate(&self) -> Result<(), ParamError> {
         self.sensor.validate()?;
+        if let Some(g) = &self.glitch {
+            g.validate()?;
+        }
         positive("divergence_bound", self.divergence_bound)?;
         let duration = self.samples as f64 * self.timing.sample_period;
         if self.sensor.delay > duration {
@@ -203,6 +245,8 @@ pub struct Simulation<'a, P: Plant, C> {
     envelope: EnvelopeTracker,
     fault: Option<Fault>,
     done: bool,
+    /// An injected freeze's reading and its time.
+    frozen: Option<(<P::Io as Interface>::Force, f64)>,
 }
 
 impl<'a, P, C> Simulation<'a, P, C>
@@ -238,6 +282,7 @@ where
             envelope: EnvelopeTracker::new(cfg.samples + 1),
             fault: None,
             done: false,
+            frozen: None,
         }
     }
 
@@ -332,7 +377,24 @@ where
         self.max_abs_error = self.max_abs_error.max(err.abs());
         self.final_error = err;
         self.envelope.push(k, err);
-        let measured = self.sensor.read();
+        let mut measured = self.sensor.read();
+        let mut stamp = t;
+        if let Some(g) = self.cfg.glitch
+            && g.active(t)
+        {
+            match g.kind {
+                GlitchKind::Nan => {
+                    for i in 0..<<P::Io as Interface>::Force as Lin>::DIM {
+                        measured.set_component(i, f64::NAN);
+                    }
+                }
+                GlitchKind::Freeze => {
+                    let (f, at) = *self.frozen.get_or_insert((measured, t));
+                    measured = f;
+                    stamp = at;
+                }
+            }
+        }
         let r = self.task.command.eval(t);
         let last = k == self.cfg.samples;
         let u = if last {
@@ -344,7 +406,7 @@ where
                 force: measured,
                 reference: plant.reference(r),
             };
-            match self.controller.update(&input) {
+            match self.controller.update_stamped(&input, stamp) {
                 Ok(u) => Some(u),
                 Err(e) => {
                     self.fault = Some(Fault::Control {

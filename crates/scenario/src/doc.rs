@@ -72,6 +72,40 @@ pub struct RunDoc {
     /// The force sensor.
     #[serde(default)]
     pub sensor: SensorDoc,
+    /// The safety layer's guards (MODEL §17); absent: all off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety: Option<SafetyDoc>,
+}
+
+/// `[safety]`: the guards around the controller (MODEL §17). Each absent key turns its guard
+/// off; `retarget_time` defaults to 0.1 s.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafetyDoc {
+    /// Each effort component clamped to ± this (N; N·m per joint for the arm).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub effort_limit: Option<f64>,
+    /// A set-point's speed bound per component (m/s; rad/s per joint for the arm).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub setpoint_velocity_limit: Option<f64>,
+    /// A set-point's acceleration bound per component (m/s²; rad/s²).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub setpoint_acceleration_limit: Option<f64>,
+    /// The largest change of the duty from one switching period to the next, in (0, 1].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duty_step_limit: Option<f64>,
+    /// A force measurement older than this (s) is a fault.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stale_after: Option<f64>,
+    /// A fault clears by itself after this long (s) of good measurements; absent: latched.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recover_after: Option<f64>,
+    /// Cutoff (Hz) of a first-order low-pass filter on the measured force.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_filter: Option<f64>,
+    /// The time (s) over which a change of the desired impedance ramps (default 0.1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub retarget_time: Option<f64>,
 }
 
 /// `[timing]`: the two clocks of the digital loop.
@@ -547,4 +581,30 @@ pub struct SensorDoc {
     /// `σ`, the force noise standard deviation per component (N). Default 1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise: Option<f64>,
+    /// An injected sensor fault, for testing the safety layer.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub glitch: Option<GlitchDoc>,
+}
+
+/// `[sensor.glitch]`: the measured force reads NaN (`kind = "nan"`) or freezes at its value
+/// (`kind = "freeze"`, a stale measurement) from `start` for `duration` seconds.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GlitchDoc {
+    /// `"nan"` or `"freeze"`.
+    pub kind: GlitchKindDoc,
+    /// When the fault starts (s).
+    pub start: f64,
+    /// How long it lasts (s).
+    pub duration: f64,
+}
+
+/// What an injected sensor fault does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GlitchKindDoc {
+    /// The force reads NaN.
+    Nan,
+    /// The force freezes (stale).
+    Freeze,
 }

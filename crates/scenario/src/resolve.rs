@@ -14,8 +14,9 @@ use impadm::estimate::Axis;
 use impadm::mass::{MassParams, MassSetup, ServoGains};
 use impadm::policy::{FixedDuty, MapPolicy, Policy};
 use impadm::profile::{CommandProfile, Stiffness};
+use impadm::safety::SafetyParams;
 use impadm::sensor::SensorParams;
-use impadm::sim::SimConfig;
+use impadm::sim::{GlitchKind, SensorGlitch, SimConfig};
 use impadm::target::TargetImpedance;
 use nalgebra::Vector2;
 use std::path::Path;
@@ -94,7 +95,32 @@ fn sim_config(doc: &RunDoc, default_bound: f64) -> Result<SimConfig, ParamError>
         seed: doc.seed.unwrap_or(0),
         stream: 0,
         divergence_bound: doc.divergence_bound.unwrap_or(default_bound),
+        glitch: doc.sensor.glitch.as_ref().map(|g| SensorGlitch {
+            kind: match g.kind {
+                GlitchKindDoc::Nan => GlitchKind::Nan,
+                GlitchKindDoc::Freeze => GlitchKind::Freeze,
+            },
+            start: g.start,
+            duration: g.duration,
+        }),
     })
+}
+
+/// The `[safety]` table as the core's parameters (checked with the setup).
+fn safety(doc: &RunDoc) -> SafetyParams {
+    let Some(d) = &doc.safety else {
+        return SafetyParams::OFF;
+    };
+    SafetyParams {
+        effort_limit: d.effort_limit,
+        setpoint_velocity_limit: d.setpoint_velocity_limit,
+        setpoint_acceleration_limit: d.setpoint_acceleration_limit,
+        duty_step_limit: d.duty_step_limit,
+        stale_after: d.stale_after,
+        recover_after: d.recover_after,
+        force_filter: d.force_filter,
+        retarget_time: d.retarget_time.unwrap_or(SafetyParams::OFF.retarget_time),
+    }
 }
 
 fn stiffness(doc: &EnvironmentDoc) -> Result<Stiffness, ParamError> {
@@ -510,7 +536,12 @@ fn resolved_common(
         sensor: SensorDoc {
             delay: Some(sim.sensor.delay),
             noise: Some(sim.sensor.noise),
+            glitch: doc.sensor.glitch.clone(),
         },
+        safety: doc.safety.as_ref().map(|d| SafetyDoc {
+            retarget_time: Some(d.retarget_time.unwrap_or(SafetyParams::OFF.retarget_time)),
+            ..d.clone()
+        }),
     }
 }
 
@@ -581,6 +612,7 @@ pub(crate) fn resolve_mass(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
         contact: contact(&doc.environment)?,
         command: command(&doc.command),
         sim,
+        safety: safety(&doc),
     };
     setup.validate()?;
     let resolved = RunDoc {
@@ -735,6 +767,7 @@ pub(crate) fn resolve_arm(doc: RunDoc, base: &Path) -> Result<Run, Failure> {
         contact: contact(&doc.environment)?,
         command: command(&doc.command),
         sim,
+        safety: safety(&doc),
     };
     setup.validate().map_err(|e| arm_field(e, scales))?;
     let resolved = RunDoc {

@@ -8,6 +8,7 @@ use crate::control::{AnyController, Controller, ControllerKind, ControllerSpec, 
 use crate::error::{ParamError, finite};
 use crate::policy::DutyPolicy;
 use crate::profile::{CommandProfile, Stiffness};
+use crate::safety::{SafetyParams, guarded};
 use crate::sim::{Observer, Outcome, SimConfig, Task, simulate};
 use nalgebra::Vector2;
 
@@ -36,6 +37,8 @@ pub struct ArmSetup {
     pub command: CommandProfile,
     /// Clocks, sensor, seed, duration.
     pub sim: SimConfig,
+    /// The safety layer's guards (MODEL §17): all off by default.
+    pub safety: SafetyParams,
 }
 
 impl ArmSetup {
@@ -55,6 +58,7 @@ impl ArmSetup {
             contact: Contact::BILATERAL,
             command: CommandProfile::step(0.5),
             sim: SimConfig::nominal(),
+            safety: SafetyParams::OFF,
         }
     }
 
@@ -102,6 +106,9 @@ impl ArmSetup {
             .normal
             .check_step(self.sim.timing.plant_step(), self.stiffness.max())
             .map_err(|e| e.within("target.normal"))?;
+        self.safety
+            .validate(self.sim.timing.sample_period)
+            .map_err(|e| e.within("safety"))?;
         Ok(())
     }
 
@@ -157,16 +164,26 @@ impl ArmSetup {
         self.run_spec(&kind.into(), observer)
     }
 
-    /// Runs any controller with an observer, after validating the setup and the policy (a
-    /// duty in [0, 1]; a network with this plant's inputs: x, ẋ, F_x, y, ẏ, F_y).
+    /// Runs any controller with an observer, after validating the setup and the policy, inside
+    /// the safety layer when any guard is on (a duty in [0, 1]; a network with this plant's inputs: x, ẋ, F_x, y, ẏ, F_y).
     pub fn run_spec<O: Observer<ArmPlant>>(
         &self,
         spec: &ControllerSpec,
         observer: &mut O,
     ) -> Result<Outcome, ParamError> {
         self.validate()?;
-        let mut c =
-            AnyController::new(self.laws(), spec, &self.sim.timing, "x, ẋ, F_x, y, ẏ, F_y")?;
+        if self.safety.is_off() {
+            let mut c =
+                AnyController::new(self.laws(), spec, &self.sim.timing, "x, ẋ, F_x, y, ẏ, F_y")?;
+            return Ok(self.run_with(&mut c, observer));
+        }
+        let mut c = guarded(
+            self.laws(),
+            spec,
+            &self.sim.timing,
+            "x, ẋ, F_x, y, ẏ, F_y",
+            &self.safety,
+        )?;
         Ok(self.run_with(&mut c, observer))
     }
 

@@ -69,7 +69,7 @@ impl Mixing {
 /// The hybrid impedance/admittance controller with duty policy `D`.
 #[derive(Debug, Clone)]
 pub struct Hybrid<L: SwitchedLaws<I>, I: Interface, D> {
-    laws: L,
+    pub(crate) laws: L,
     policy: D,
     period: u32,
     /// What a period with `n = 1` does at its boundary.
@@ -89,6 +89,11 @@ pub struct Hybrid<L: SwitchedLaws<I>, I: Interface, D> {
     last_effort: I::Effort,
     /// Whether `last_effort` holds a command computed since the start (or was set).
     effort_valid: bool,
+    /// The safety layer's bound on the change of admittance samples from one period to the
+    /// next (`None`: unbounded).
+    duty_step: Option<u32>,
+    /// Whether a period has started since the last reset (the first period's duty is free).
+    started: bool,
 }
 
 impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
@@ -113,7 +118,36 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Hybrid<L, I, D> {
             adm: None,
             last_effort: I::Effort::zero(),
             effort_valid: false,
+            duty_step: None,
+            started: false,
         }
+    }
+
+    /// The same controller with the duty's change per switching period bounded by `samples`
+    /// admittance samples (the safety layer's `duty_step_limit`, MODEL §17): after the first
+    /// period, `n_a` moves by at most that much towards what the policy asks. `None`: unbounded.
+    pub fn with_duty_step_limit(mut self, samples: Option<u32>) -> Self {
+        self.duty_step = samples;
+        self
+    }
+
+    /// The bound on the duty's change per period, in admittance samples.
+    pub fn duty_step_limit(&self) -> Option<u32> {
+        self.duty_step
+    }
+
+    /// The admittance samples of the coming period for the policy's `n`, within the duty bound.
+    #[inline]
+    fn schedule(&mut self, n: f64) {
+        let q = quantize(n, self.period);
+        self.adm_samples = match self.duty_step {
+            Some(d) if self.started => q.clamp(
+                self.adm_samples.saturating_sub(d),
+                self.adm_samples.saturating_add(d),
+            ),
+            _ => q,
+        };
+        self.started = true;
     }
 
     /// The hybrid the clocks `timing` describe: switching every `timing.period_samples`
@@ -236,13 +270,13 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L
             self.policy.observe(input.t, features.as_ref());
             if boundary {
                 let n = self.policy.duty(input.t, features.as_ref());
-                self.adm_samples = quantize(n, self.period);
+                self.schedule(n);
             }
         } else if boundary {
             let n = self
                 .policy
                 .duty(input.t, self.laws.features(input).as_ref());
-            self.adm_samples = quantize(n, self.period);
+            self.schedule(n);
         }
         let admittance = self.slot >= self.period - self.adm_samples;
         self.slot += 1;
@@ -297,6 +331,7 @@ impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Controller<I> for Hybrid<L
         self.adm = None;
         self.last_effort = I::Effort::zero();
         self.effort_valid = false;
+        self.started = false;
         self.policy.reset();
     }
 }

@@ -37,6 +37,18 @@ pub struct ControlError {
 pub trait Controller<I: Interface> {
     /// Computes the command for the sample described by `input`.
     fn update(&mut self, input: &IoInput<I>) -> Result<IoCommand<I>, ControlError>;
+    /// [`Controller::update`] for a force measured at `force_time` (the same clock as
+    /// `input.t`). Only the safety layer reads the stamp (to detect a stale force,
+    /// [`crate::safety::Guarded`]); every other controller ignores it.
+    #[inline]
+    fn update_stamped(
+        &mut self,
+        input: &IoInput<I>,
+        force_time: f64,
+    ) -> Result<IoCommand<I>, ControlError> {
+        let _ = force_time;
+        self.update(input)
+    }
     /// The phase of the last update.
     fn phase(&self) -> Phase;
     /// The duty cycle in effect at the last update (quantised), `0` for impedance, `1` for
@@ -82,7 +94,7 @@ pub trait SwitchedLaws<I: Interface> {
 /// Pure impedance control: the impedance law at every sample.
 #[derive(Debug, Clone)]
 pub struct ImpedanceControl<L> {
-    laws: L,
+    pub(crate) laws: L,
 }
 
 impl<L> ImpedanceControl<L> {
@@ -109,7 +121,7 @@ impl<I: Interface, L: SwitchedLaws<I>> Controller<I> for ImpedanceControl<L> {
 /// Pure admittance control: the admittance model, started at the plant state, drives the servo.
 #[derive(Debug, Clone)]
 pub struct AdmittanceControl<L: SwitchedLaws<I>, I: Interface> {
-    laws: L,
+    pub(crate) laws: L,
     state: Option<L::Admittance>,
 }
 

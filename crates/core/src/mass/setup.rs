@@ -6,6 +6,7 @@ use crate::control::{AnyController, Controller, ControllerKind, ControllerSpec, 
 use crate::error::{ParamError, positive};
 use crate::policy::DutyPolicy;
 use crate::profile::{CommandProfile, Stiffness};
+use crate::safety::{SafetyParams, guarded};
 use crate::sim::{Observer, Outcome, SimConfig, Task, simulate};
 use crate::target::TargetImpedance;
 
@@ -28,6 +29,8 @@ pub struct MassSetup {
     pub command: CommandProfile,
     /// Clocks, sensor, seed, duration.
     pub sim: SimConfig,
+    /// The safety layer's guards (MODEL §17): all off by default.
+    pub safety: SafetyParams,
 }
 
 impl MassSetup {
@@ -43,6 +46,7 @@ impl MassSetup {
             contact: Contact::BILATERAL,
             command: CommandProfile::step(0.5),
             sim: SimConfig::nominal(),
+            safety: SafetyParams::OFF,
         }
     }
 
@@ -76,6 +80,9 @@ impl MassSetup {
         self.target
             .check_step(self.sim.timing.plant_step(), self.stiffness.max())
             .map_err(|e| e.within("target"))?;
+        self.safety
+            .validate(self.sim.timing.sample_period)
+            .map_err(|e| e.within("safety"))?;
         Ok(())
     }
 
@@ -121,15 +128,19 @@ impl MassSetup {
         self.run_spec(&kind.into(), observer)
     }
 
-    /// Runs any controller with an observer, after validating the setup and the policy (a
-    /// duty in [0, 1]; a network with this plant's inputs: x, ẋ, F̃).
+    /// Runs any controller with an observer, after validating the setup and the policy, inside
+    /// the safety layer when any guard is on (a duty in [0, 1]; a network with this plant's inputs: x, ẋ, F̃).
     pub fn run_spec<O: Observer<MassPlant>>(
         &self,
         spec: &ControllerSpec,
         observer: &mut O,
     ) -> Result<Outcome, ParamError> {
         self.validate()?;
-        let mut c = AnyController::new(self.laws(), spec, &self.sim.timing, "x, ẋ, F̃")?;
+        if self.safety.is_off() {
+            let mut c = AnyController::new(self.laws(), spec, &self.sim.timing, "x, ẋ, F̃")?;
+            return Ok(self.run_with(&mut c, observer));
+        }
+        let mut c = guarded(self.laws(), spec, &self.sim.timing, "x, ẋ, F̃", &self.safety)?;
         Ok(self.run_with(&mut c, observer))
     }
 

@@ -224,6 +224,14 @@ pub fn arm_period_map_with(
         ));
     }
     let lin = linear_setup(setup)?;
+    if let Some(fc) = lin.safety.force_filter {
+        return Err(ParamError::new(
+            "safety.force_filter",
+            fc,
+            "is not part of the arm's stability analysis yet (the 1-DOF map includes it): \
+             remove it for the arm's map",
+        ));
+    }
     let timing = lin.sim.timing;
     let period = timing.period_samples;
     let adm = quantize(duty, period);

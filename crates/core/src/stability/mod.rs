@@ -84,4 +84,4 @@ pub use period::{
     PeriodMap, boundary_layout, linear_setup, period_map, period_matrix, run_period,
     spectral_radius_of,
 };
-pub use state::{HybridSim, StateLayout, VectorState, labels, read_state, write_state};
+pub use state::{HybridSim, Probe, StateLayout, VectorState, labels, read_state, write_state};

@@ -2,13 +2,14 @@
 //! [`Simulation::step`].
 
 use super::eigen::{eigenvalues, spectral_radius};
-use super::state::{HybridSim, StateLayout, VectorState, labels, read_state, write_state};
+use super::state::{Probe, StateLayout, VectorState, labels, read_state, write_state};
 use crate::control::{FullDuty, Hybrid, Mixing, SwitchedLaws};
 use crate::error::ParamError;
-use crate::mass::{MassLaws, MassSetup};
+use crate::mass::{MassIo, MassLaws, MassSetup};
 use crate::plant::Plant;
-use crate::policy::{DutyPolicy, FixedDuty, quantize};
+use crate::policy::{FixedDuty, quantize};
 use crate::profile::CommandProfile;
+use crate::safety::Guarded;
 use crate::setup::Setup;
 use crate::sim::{SimConfig, Simulation, Task};
 use nalgebra::{Complex, DMatrix};
@@ -87,27 +88,45 @@ pub fn period_map(setup: &MassSetup, duty: f64) -> Result<PeriodMap, ParamError>
         ));
     }
     let lin = linear_setup(setup)?;
+    let adm = quantize(duty, lin.sim.timing.period_samples);
+    let c = Hybrid::for_timing(lin.laws(), FixedDuty(duty), &lin.sim.timing);
+    // The safety layer's force filter is linear and carries state: the map includes it. The
+    // other guards are nonlinear and act only at large deviations: the analysis leaves them out.
+    let safety = lin.safety.linear_part();
+    if safety.is_off() {
+        let mut c = c;
+        Ok(map_of(&lin, &mut c, adm))
+    } else {
+        let mut c = Guarded::new(lin.laws(), c, safety);
+        Ok(map_of(&lin, &mut c, adm))
+    }
+}
+
+/// The period map of `c` (a hybrid at a fixed duty of `adm` admittance samples per period,
+/// perhaps in the safety layer) on the linear setup `lin`.
+fn map_of<C>(lin: &MassSetup, c: &mut C, adm: u32) -> PeriodMap
+where
+    C: Probe<MassIo, Laws = MassLaws>,
+{
     let period = lin.sim.timing.period_samples;
-    let adm = quantize(duty, period);
     let plant = lin.plant();
     let task = lin.task();
-    let mut c = Hybrid::for_timing(lin.laws(), FixedDuty(duty), &lin.sim.timing);
     // Averaged control carries its admittance model across every boundary (it runs at every
     // sample) unless n = 0.
     let carried = adm == period || (lin.sim.timing.mixing == Mixing::Average && adm > 0);
-    let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, carried);
-    let matrix = period_matrix(&plant, &mut c, &task, &lin.sim, &layout);
+    let layout = boundary_layout(&plant, c, &task, &lin.sim, carried);
+    let matrix = period_matrix(&plant, c, &task, &lin.sim, &layout);
     let mut labels = labels::<<MassLaws as SwitchedLaws<_>>::Admittance>(&layout);
     labels[0] = "x".into();
     labels[1] = "xdot".into();
-    Ok(PeriodMap {
+    PeriodMap {
         matrix,
         labels,
         layout,
         duty: f64::from(adm) / f64::from(period),
         period_samples: period,
         admittance_samples: adm,
-    })
+    }
 }
 
 /// `ρ` of the exact period map (see [`period_map`]).
@@ -121,18 +140,17 @@ pub fn spectral_radius_of(setup: &MassSetup, duty: f64) -> Result<f64, ParamErro
 /// transfer differences it), never otherwise for a fixed duty (it is read only at an impedance
 /// → admittance switch, and every period that has one has written it earlier in the same
 /// period).
-pub fn boundary_layout<P, L, D>(
+pub fn boundary_layout<P, C>(
     plant: &P,
-    controller: &mut Hybrid<L, P::Io, D>,
+    controller: &mut C,
     task: &Task,
     cfg: &SimConfig,
     admittance_first: bool,
 ) -> StateLayout
 where
     P: Plant,
-    L: SwitchedLaws<P::Io>,
-    L::Admittance: VectorState,
-    D: DutyPolicy,
+    C: Probe<P::Io>,
+    <C::Laws as SwitchedLaws<P::Io>>::Admittance: VectorState,
 {
     // With the reset (FullDuty::Reset) an all-admittance period restarts the model from the
     // transfer at its boundary: the model is not carried over, the impedance command of the
@@ -147,9 +165,9 @@ where
 /// Runs one switching period of `P` samples from a period boundary with the state `z_in`, and
 /// reads the state at the next boundary into `z_out`. A fresh simulation (and a reset
 /// controller) per call, so calls are independent.
-pub fn run_period<P, L, D>(
+pub fn run_period<P, C>(
     plant: &P,
-    controller: &mut Hybrid<L, P::Io, D>,
+    controller: &mut C,
     task: &Task,
     cfg: &SimConfig,
     layout: &StateLayout,
@@ -157,11 +175,10 @@ pub fn run_period<P, L, D>(
     z_out: &mut [f64],
 ) where
     P: Plant,
-    L: SwitchedLaws<P::Io>,
-    L::Admittance: VectorState,
-    D: DutyPolicy,
+    C: Probe<P::Io>,
+    <C::Laws as SwitchedLaws<P::Io>>::Admittance: VectorState,
 {
-    let mut sim: HybridSim<'_, P, L, D> = Simulation::new(plant, controller, task, cfg);
+    let mut sim = Simulation::new(plant, controller, task, cfg);
     write_state(&mut sim, layout, z_in);
     for _ in 0..cfg.timing.period_samples {
         sim.step(&mut ());
@@ -173,18 +190,17 @@ pub fn run_period<P, L, D>(
 /// `Φ` column by column: column `j` is [`run_period`] from the `j`-th unit vector. Exact for a
 /// linear, time-invariant closed loop (zero command, no Coulomb friction, no noise, constant
 /// stiffness; see [`linear_setup`]).
-pub fn period_matrix<P, L, D>(
+pub fn period_matrix<P, C>(
     plant: &P,
-    controller: &mut Hybrid<L, P::Io, D>,
+    controller: &mut C,
     task: &Task,
     cfg: &SimConfig,
     layout: &StateLayout,
 ) -> DMatrix<f64>
 where
     P: Plant,
-    L: SwitchedLaws<P::Io>,
-    L::Admittance: VectorState,
-    D: DutyPolicy,
+    C: Probe<P::Io>,
+    <C::Laws as SwitchedLaws<P::Io>>::Admittance: VectorState,
 {
     let n = layout.dim();
     let mut phi = DMatrix::zeros(n, n);

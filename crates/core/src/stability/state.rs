@@ -7,12 +7,122 @@
 //! module lays those parts out in a vector and reads or writes them in a live
 //! [`Simulation`], so an analysis can probe the simulator's own step code.
 
-use crate::control::{Hybrid, SwitchedLaws};
+use crate::control::{Controller, FullDuty, Hybrid, Mixing, SwitchedLaws};
 use crate::lin::Lin;
 use crate::mass::MassAdmittance;
 use crate::plant::{Interface, Plant};
 use crate::policy::DutyPolicy;
+use crate::safety::{GuardSignals, Guarded, Retarget};
 use crate::sim::Simulation;
+
+/// A hybrid controller whose state between samples an analysis can read and write: the
+/// [`Hybrid`] itself, or the hybrid inside the safety layer, whose force filter adds states.
+pub trait Probe<I: Interface>: Controller<I> {
+    /// The laws the hybrid runs.
+    type Laws: SwitchedLaws<I>;
+    /// The admittance state, while in the admittance phase.
+    fn admittance_state(&self) -> Option<<Self::Laws as SwitchedLaws<I>>::Admittance>;
+    /// See [`Hybrid::set_admittance_state`].
+    fn set_admittance_state(&mut self, s: <Self::Laws as SwitchedLaws<I>>::Admittance);
+    /// See [`Hybrid::last_effort`].
+    fn last_effort(&self) -> I::Effort;
+    /// See [`Hybrid::set_last_effort`].
+    fn set_last_effort(&mut self, e: I::Effort);
+    /// See [`Hybrid::full_duty`].
+    fn full_duty(&self) -> FullDuty;
+    /// See [`Hybrid::mixing`].
+    fn mixing(&self) -> Mixing;
+    /// See [`Hybrid::slot`].
+    fn slot(&self) -> u32;
+    /// Further states outside the hybrid (the safety layer's force filter: one per force
+    /// component), `0` by default.
+    fn extra_dim(&self) -> usize {
+        0
+    }
+    /// Reads the further states into `out` (length [`Probe::extra_dim`]).
+    fn read_extra(&self, _out: &mut [f64]) {}
+    /// Writes the further states.
+    fn write_extra(&mut self, _v: &[f64]) {}
+}
+
+impl<I: Interface, L: SwitchedLaws<I>, D: DutyPolicy> Probe<I> for Hybrid<L, I, D> {
+    type Laws = L;
+    fn admittance_state(&self) -> Option<L::Admittance> {
+        Hybrid::admittance_state(self).copied()
+    }
+    fn set_admittance_state(&mut self, s: L::Admittance) {
+        Hybrid::set_admittance_state(self, s);
+    }
+    fn last_effort(&self) -> I::Effort {
+        Hybrid::last_effort(self)
+    }
+    fn set_last_effort(&mut self, e: I::Effort) {
+        Hybrid::set_last_effort(self, e);
+    }
+    fn full_duty(&self) -> FullDuty {
+        Hybrid::full_duty(self)
+    }
+    fn mixing(&self) -> Mixing {
+        Hybrid::mixing(self)
+    }
+    fn slot(&self) -> u32 {
+        Hybrid::slot(self)
+    }
+}
+
+impl<I, L, D> Probe<I> for Guarded<L, I, Hybrid<L, I, D>>
+where
+    I: GuardSignals,
+    L: SwitchedLaws<I> + Retarget,
+    D: DutyPolicy,
+{
+    type Laws = L;
+    fn admittance_state(&self) -> Option<L::Admittance> {
+        self.inner().admittance_state().copied()
+    }
+    fn set_admittance_state(&mut self, s: L::Admittance) {
+        self.inner_mut().set_admittance_state(s);
+    }
+    fn last_effort(&self) -> I::Effort {
+        self.inner().last_effort()
+    }
+    fn set_last_effort(&mut self, e: I::Effort) {
+        self.inner_mut().set_last_effort(e);
+    }
+    fn full_duty(&self) -> FullDuty {
+        self.inner().full_duty()
+    }
+    fn mixing(&self) -> Mixing {
+        self.inner().mixing()
+    }
+    fn slot(&self) -> u32 {
+        self.inner().slot()
+    }
+    fn extra_dim(&self) -> usize {
+        if self.filter().is_some() {
+            <I::Force as Lin>::DIM
+        } else {
+            0
+        }
+    }
+    fn read_extra(&self, out: &mut [f64]) {
+        if let Some(f) = self.filter() {
+            let y = f.state().unwrap_or_else(I::Force::zero);
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = y.component(i);
+            }
+        }
+    }
+    fn write_extra(&mut self, v: &[f64]) {
+        if let Some(f) = self.filter_mut() {
+            let mut y = I::Force::zero();
+            for (i, &vi) in v.iter().enumerate() {
+                y.set_component(i, vi);
+            }
+            f.set_state(y);
+        }
+    }
+}
 
 /// A controller state made of a fixed number of reals (the admittance model's state).
 pub trait VectorState: Copy {
@@ -46,7 +156,7 @@ impl VectorState for MassAdmittance {
 }
 
 /// Which parts of the simulator's state a vector holds, and how long each is:
-/// `[plant | delay line, oldest first | admittance model | last impedance command]`.
+/// `[plant | delay line, oldest first | admittance model | last impedance command | filter]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StateLayout {
     /// Components of the plant state.
@@ -59,6 +169,8 @@ pub struct StateLayout {
     pub admittance: usize,
     /// Components of the impedance command (0 if the vector leaves it out).
     pub effort: usize,
+    /// Components of the safety layer's force filter (0 without one).
+    pub filter: usize,
 }
 
 /// The simulator of a hybrid run on plant `P` with laws `L` and duty policy `D`.
@@ -67,50 +179,54 @@ pub type HybridSim<'a, P, L, D> = Simulation<'a, P, Hybrid<L, <P as Plant>::Io, 
 impl StateLayout {
     /// The layout for `sim`'s plant and sensor, with or without the admittance state and the
     /// last impedance command.
-    pub fn of<P, L, D>(sim: &HybridSim<'_, P, L, D>, admittance: bool, effort: bool) -> Self
+    pub fn of<P, C>(sim: &Simulation<'_, P, C>, admittance: bool, effort: bool) -> Self
     where
         P: Plant,
-        L: SwitchedLaws<P::Io>,
-        L::Admittance: VectorState,
-        D: DutyPolicy,
+        C: Probe<P::Io>,
+        <C::Laws as SwitchedLaws<P::Io>>::Admittance: VectorState,
     {
         Self {
             plant: <P::State as Lin>::DIM,
             force: <<P::Io as Interface>::Force as Lin>::DIM,
             history: sim.sensor().history_len(),
-            admittance: if admittance { L::Admittance::DIM } else { 0 },
+            admittance: if admittance {
+                <<C::Laws as SwitchedLaws<P::Io>>::Admittance as VectorState>::DIM
+            } else {
+                0
+            },
             effort: if effort {
                 <<P::Io as Interface>::Effort as Lin>::DIM
             } else {
                 0
             },
+            filter: sim.controller().extra_dim(),
         }
     }
 
     /// Length of the vector.
     pub fn dim(&self) -> usize {
-        self.plant + self.force * self.history + self.admittance + self.effort
+        self.plant + self.force * self.history + self.admittance + self.effort + self.filter
     }
 
-    /// Offsets of the delay line, the admittance state and the effort.
-    fn offsets(&self) -> (usize, usize, usize) {
+    /// Offsets of the delay line, the admittance state, the effort and the filter.
+    fn offsets(&self) -> (usize, usize, usize, usize) {
         let h = self.plant;
         let a = h + self.force * self.history;
-        (h, a, a + self.admittance)
+        let e = a + self.admittance;
+        (h, a, e, e + self.effort)
     }
 }
 
 /// Reads `sim`'s state into `out` (length `layout.dim()`). An admittance state the controller
 /// does not hold (impedance phase) reads as zero.
-pub fn read_state<P, L, D>(sim: &HybridSim<'_, P, L, D>, layout: &StateLayout, out: &mut [f64])
+pub fn read_state<P, C>(sim: &Simulation<'_, P, C>, layout: &StateLayout, out: &mut [f64])
 where
     P: Plant,
-    L: SwitchedLaws<P::Io>,
-    L::Admittance: VectorState,
-    D: DutyPolicy,
+    C: Probe<P::Io>,
+    <C::Laws as SwitchedLaws<P::Io>>::Admittance: VectorState,
 {
     assert_eq!(out.len(), layout.dim(), "state vector length");
-    let (oh, oa, oe) = layout.offsets();
+    let (oh, oa, oe, of) = layout.offsets();
     let x = sim.plant_state();
     for (i, o) in out[..oh].iter_mut().enumerate() {
         *o = x.component(i);
@@ -124,30 +240,32 @@ where
     }
     let c = sim.controller();
     if layout.admittance > 0 {
-        let s = c.admittance_state().copied();
-        let s = s.unwrap_or_else(L::Admittance::zero);
+        let s = c.admittance_state();
+        let s = s.unwrap_or_else(<<C::Laws as SwitchedLaws<P::Io>>::Admittance>::zero);
         for (i, o) in out[oa..oe].iter_mut().enumerate() {
             *o = s.get(i);
         }
     }
     let e = c.last_effort();
-    for (i, o) in out[oe..].iter_mut().enumerate() {
+    for (i, o) in out[oe..of].iter_mut().enumerate() {
         *o = e.component(i);
+    }
+    if layout.filter > 0 {
+        c.read_extra(&mut out[of..]);
     }
 }
 
 /// Writes `v` (length `layout.dim()`) into `sim`'s plant, sensor and controller. Writing the
 /// admittance state makes the controller resume as if the previous sample was admittance
 /// ([`Hybrid::set_admittance_state`]); parts the layout leaves out are not touched.
-pub fn write_state<P, L, D>(sim: &mut HybridSim<'_, P, L, D>, layout: &StateLayout, v: &[f64])
+pub fn write_state<P, C>(sim: &mut Simulation<'_, P, C>, layout: &StateLayout, v: &[f64])
 where
     P: Plant,
-    L: SwitchedLaws<P::Io>,
-    L::Admittance: VectorState,
-    D: DutyPolicy,
+    C: Probe<P::Io>,
+    <C::Laws as SwitchedLaws<P::Io>>::Admittance: VectorState,
 {
     assert_eq!(v.len(), layout.dim(), "state vector length");
-    let (oh, oa, oe) = layout.offsets();
+    let (oh, oa, oe, of) = layout.offsets();
     let mut x = *sim.plant_state();
     for (i, &vi) in v[..oh].iter().enumerate() {
         x.set_component(i, vi);
@@ -162,7 +280,7 @@ where
     sim.sensor_mut().set_history(&hist);
     let c = sim.controller_mut();
     if layout.admittance > 0 {
-        let mut s = L::Admittance::zero();
+        let mut s = <<C::Laws as SwitchedLaws<P::Io>>::Admittance>::zero();
         for (i, &vi) in v[oa..oe].iter().enumerate() {
             s.set(i, vi);
         }
@@ -170,10 +288,13 @@ where
     }
     if layout.effort > 0 {
         let mut e = c.last_effort();
-        for (i, &vi) in v[oe..].iter().enumerate() {
+        for (i, &vi) in v[oe..of].iter().enumerate() {
             e.set_component(i, vi);
         }
         c.set_last_effort(e);
+    }
+    if layout.filter > 0 {
+        c.write_extra(&v[of..]);
     }
 }
 
@@ -199,5 +320,6 @@ pub fn labels<S: VectorState>(layout: &StateLayout) -> Vec<String> {
             .map(|s| s.to_string()),
     );
     l.extend((0..layout.effort).map(|i| format!("effort[{i}]")));
+    l.extend((0..layout.filter).map(|i| format!("filter[{i}]")));
     l
 }
