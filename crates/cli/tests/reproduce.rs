@@ -24,6 +24,7 @@ fn quick_report_is_complete_and_self_contained() {
         "specialised",
         "profiles",
         "contact",
+        "safety",
     ] {
         assert!(ids.contains(&want), "section {want} missing: {ids:?}");
         assert!(

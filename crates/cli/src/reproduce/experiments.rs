@@ -56,6 +56,7 @@ pub fn all() -> Vec<Experiment> {
             super::stability_maps::stability_maps,
         ),
         ("contact", "contact transitions", super::contact::section),
+        ("safety", "the safety layer", super::safety::section),
     ]
 }
 

@@ -13,6 +13,7 @@ mod profiles;
 mod reference;
 mod report;
 mod robustness;
+mod safety;
 mod specialised;
 mod stability_maps;
 mod trained;
@@ -46,7 +47,7 @@ pub struct Args {
     #[arg(long)]
     pub retrain: bool,
     /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, averaged, trained, heldout, estimation, varying,
-    /// robustness, specialised, profiles, stability, contact).
+    /// robustness, specialised, profiles, stability, contact, safety).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,
     /// The folder holding `scenarios/`, `weights/`, `maps/` and `configs/` [default: found from the current

@@ -9,7 +9,7 @@ pub fn saturate<E: Lin>(e: &mut E, limit: f64) -> bool {
     for i in 0..E::DIM {
         let v = e.component(i);
         let c = v.clamp(-limit, limit);
-        if c != v {
+        if c.to_bits() != v.to_bits() {
             e.set_component(i, c);
             hit = true;
         }
@@ -70,23 +70,29 @@ impl<Q: Lin> SetpointLimiter<Q> {
             } else {
                 f64::INFINITY
             };
-            let want = (d.abs() / dt).min(brake).min(self.velocity) * d.signum();
-            let step = want.clamp(v0i - dv, v0i + dv);
-            let np = p0i + step * dt;
+            let need = d / dt;
+            let cap = brake.min(self.velocity);
+            let (np, moved) = if need.abs() <= cap && (need - v0i).abs() <= dv {
+                (pi, false)
+            } else {
+                let step = (need.abs().min(cap) * d.signum()).clamp(v0i - dv, v0i + dv);
+                (p0i + step * dt, true)
+            };
             let nv = vi
                 .clamp(v0i - dv, v0i + dv)
                 .clamp(-self.velocity, self.velocity);
-            if np != pi || nv != vi {
+            let rate_changed = nv.to_bits() != vi.to_bits();
+            if moved || rate_changed {
                 hit = true;
                 po.set_component(i, np);
                 vo.set_component(i, nv);
             }
         }
         // The next sample's acceleration is measured from the motion actually commanded.
-        let moved = (po - p0) * (1.0 / dt);
-        let mut vref = moved;
+        let speed = (po - p0) * (1.0 / dt);
+        let mut vref = speed;
         for i in 0..Q::DIM {
-            vref.set_component(i, moved.component(i).clamp(-self.velocity, self.velocity));
+            vref.set_component(i, speed.component(i).clamp(-self.velocity, self.velocity));
         }
         self.last = Some((po, vref));
         (po, vo, hit)
