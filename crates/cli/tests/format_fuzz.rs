@@ -238,8 +238,22 @@ fn samples(s: &impadm_scenario::Scenario) -> usize {
         .sum()
 }
 
-/// Checks the outputs of one simulated scenario in `out`.
-fn check_outputs(out: &Path, what: &str) {
+/// Whether a run of `s` injects NaN into the measured force (`[sensor] glitch`, kind "nan"): its
+/// trace shows the NaN reading, and the unguarded run's last command, by construction.
+fn injects_nan(s: &impadm_scenario::Scenario) -> bool {
+    use impadm::sim::GlitchKind;
+    s.runs.iter().any(|r| {
+        let g = match &r.setup {
+            impadm_scenario::Setup::Mass(m) => m.sim.glitch,
+            impadm_scenario::Setup::Arm(a) => a.sim.glitch,
+        };
+        g.is_some_and(|g| g.kind == GlitchKind::Nan)
+    })
+}
+
+/// Checks the outputs of one simulated scenario in `out` (the trace's numbers only if
+/// `finite_trace`).
+fn check_outputs(out: &Path, what: &str, finite_trace: bool) {
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let mut nums = Vec::new();
@@ -259,7 +273,12 @@ fn check_outputs(out: &Path, what: &str) {
         }
     }
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
-    for (i, line) in trace.lines().enumerate().skip(1) {
+    let rows = if finite_trace {
+        trace.lines().count()
+    } else {
+        0
+    };
+    for (i, line) in trace.lines().enumerate().take(rows).skip(1) {
         for cell in line.split(',') {
             if let Ok(x) = cell.parse::<f64>() {
                 assert!(
@@ -329,7 +348,7 @@ fn mutated_scenarios_that_load_simulate_to_finite_outputs() {
                 continue;
             }
             simulated += 1;
-            check_outputs(&out, &what);
+            check_outputs(&out, &what, !injects_nan(&s));
         }
     }
     println!(

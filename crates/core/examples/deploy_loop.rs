@@ -3,7 +3,9 @@
 //! The controller object is the one the simulator uses: measurements in, command out, no
 //! allocation, no knowledge of the plant. Here the "robot" behind the `RobotIo` trait is a
 //! simulated 1-DOF mass (swap in your drive's API); the loop keeps a fixed 1 ms period with an
-//! absolute deadline and reports its worst-case computation time.
+//! absolute deadline and reports its worst-case computation time. The controller runs inside the
+//! safety layer (MODEL §17): at 150–160 ms the force sensor drops out (NaN), the guard holds the
+//! impedance law on the last good force, and 50 ms after the sensor is back the policy resumes.
 //!
 //! Run: `cargo run --release -p impadm --example deploy_loop`
 
@@ -16,6 +18,7 @@ use impadm::policy::{
     SupervisorParams,
 };
 use impadm::profile::{CommandProfile, Ref1};
+use impadm::safety::{Guarded, SafetyParams};
 use std::time::{Duration, Instant};
 
 /// What a robot's drive offers the control loop.
@@ -83,8 +86,24 @@ fn main() {
         inner: Policy::Estimated(estimated),
         supervisor: Supervisor::new(SupervisorParams::DEFAULT, Axis::MASS).expect("valid"),
     }));
-    let mut controller =
-        impadm::control::Hybrid::new(setup.laws(), policy, setup.sim.timing.period_samples);
+    // The guards: effort and set-point limits, the duty's change per period, a force older than
+    // 3 ms is a fault, and a fault clears after 50 ms of good measurements.
+    let safety = SafetyParams {
+        effort_limit: Some(200.0),
+        setpoint_velocity_limit: Some(2.0),
+        duty_step_limit: Some(0.25),
+        stale_after: Some(0.003),
+        recover_after: Some(0.05),
+        ..SafetyParams::OFF
+    };
+    safety
+        .validate(setup.sim.timing.sample_period)
+        .expect("valid guards");
+    let period_samples = setup.sim.timing.period_samples;
+    let hybrid = impadm::control::Hybrid::new(setup.laws(), policy, period_samples)
+        .with_duty_step_limit(safety.duty_step_samples(period_samples));
+    let mut controller = Guarded::new(setup.laws(), hybrid, safety);
+    let mut faulted = false;
     let trajectory = CommandProfile::step(0.5);
     let period = Duration::from_millis(1);
     let start = Instant::now();
@@ -98,18 +117,39 @@ fn main() {
         let tick = Instant::now();
         let t = f64::from(k) * 1e-3;
         let (kin, force) = robot.read();
+        // A sensor dropout: the reading is NaN for 10 ms.
+        let force = if (150..160).contains(&k) {
+            f64::NAN
+        } else {
+            force
+        };
         let reference = trajectory.eval(t);
+        let input = Input {
+            t,
+            kin,
+            force,
+            reference,
+        };
+        // The force was measured now (a drive reports the sensor's own time stamp here).
         let command = controller
-            .update(&Input {
-                t,
-                kin,
-                force,
-                reference,
-            })
-            .expect("the 1-DOF laws cannot fail");
+            .update_stamped(&input, t)
+            .expect("the safety layer never fails");
         worst = worst.max(tick.elapsed());
         robot.write(command);
         last = (kin.x, reference);
+        if controller.in_fallback() != faulted {
+            faulted = controller.in_fallback();
+            match controller.fault() {
+                Some(f) if faulted => {
+                    println!(
+                        "t = {t:.3} s  fault: {} at {:.3} s; holding impedance",
+                        f.kind.name(),
+                        f.time
+                    )
+                }
+                _ => println!("t = {t:.3} s  fault cleared; the policy resumes"),
+            }
+        }
         if k % 50 == 0 {
             let what = match command {
                 Command::Effort(f) => format!("force {f:8.3} N"),
@@ -131,7 +171,12 @@ fn main() {
         "final x = {:.5} m for x_0 = {} m; worst controller update {:?}",
         last.0, last.1.pos, worst
     );
-    if let Some(e) = controller.policy().estimate() {
+    let a = controller.activity();
+    println!(
+        "guards: {} fault(s), {} recovery, {} fallback samples, {} saturated, {} rate-limited",
+        a.faults, a.recoveries, a.fallback, a.saturated, a.rate_limited
+    );
+    if let Some(e) = controller.inner().policy().estimate() {
         println!(
             "stiffness estimate {:.0} ± {:.0} N/m (true 1300 N/m); duty {:.2}",
             e.stiffness,
