@@ -66,6 +66,24 @@ typedef enum impadm_command_kind {
   IMPADM_COMMAND_BLEND = 2,
 } impadm_command_kind;
 
+// What tripped the safety layer's fallback.
+typedef enum impadm_fault_kind {
+  // No fault latched.
+  IMPADM_FAULT_NONE = 0,
+  // A non-finite position or velocity (`x`, `v`; `q`, `qdot`).
+  IMPADM_FAULT_KINEMATICS = 1,
+  // A non-finite force component.
+  IMPADM_FAULT_FORCE = 2,
+  // A non-finite reference component.
+  IMPADM_FAULT_REFERENCE = 3,
+  // The force was older than `stale_after` (its age is in `impadm_safety_fault.age`).
+  IMPADM_FAULT_STALE = 4,
+  // The controller could not compute a command (the arm's set-point unreachable or singular).
+  IMPADM_FAULT_CONTROL = 5,
+  // The controller's command was not finite.
+  IMPADM_FAULT_COMMAND = 6,
+} impadm_fault_kind;
+
 // An opaque controller. Create it with `impadm_controller_new_from_scenario` or
 // `impadm_mass_*_new`, free it with `impadm_controller_free`. One thread at a time.
 typedef struct impadm_controller impadm_controller;
@@ -135,6 +153,60 @@ typedef struct impadm_arm_command {
   // The admittance share: 0 (effort), 1 (set-point), `n ∈ (0, 1)` (blend).
   double weight;
 } impadm_arm_command;
+
+// The safety layer's guards (docs/C_API.md, "The safety layer"). Every limit is a double,
+// **0 turns that guard off**; a negative, NaN or infinite value is refused. Fill it with
+// `impadm_safety_params_off` and set what you need.
+typedef struct impadm_safety_params {
+  // Each component of an effort is clamped to `±effort_limit` (N for the mass, N m per joint
+  // for the arm).
+  double effort_limit;
+  // Each component of a set-point's rate is bounded by this (m/s; rad/s per joint).
+  double setpoint_velocity_limit;
+  // Each component of a set-point's acceleration is bounded by this (m/s²; rad/s²).
+  double setpoint_acceleration_limit;
+  // The hybrid's duty may change by at most this much from one switching period to the next,
+  // in `(0, 1]` (rounded down to whole samples of the period, at least one).
+  double duty_step_limit;
+  // A force measured more than this long (s) before the sample's `t` is a fault (`stale`):
+  // pass the measurement's time to `impadm_mass_update_stamped` / `impadm_arm_update_stamped`.
+  double stale_after;
+  // After this long (s) of good inputs a latched fault clears by itself; 0: it stays until
+  // `impadm_controller_clear_fault`.
+  double recover_after;
+  // Cutoff (Hz) of a first-order low-pass filter on the measured force, below `1/(2T)`.
+  double force_filter;
+  // The time (s) over which `impadm_mass_retarget` / `impadm_arm_retarget` move the desired
+  // impedance (0: at the next sample); default 0.1. Not a guard: it does not turn the layer on.
+  double retarget_time;
+} impadm_safety_params;
+
+// The safety layer's latched fault (`impadm_controller_fault`).
+typedef struct impadm_safety_fault {
+  // 1 while a fault is latched (the fallback commands), else 0 (and the rest is 0).
+  int32_t active;
+  // What tripped it.
+  enum impadm_fault_kind kind;
+  // The sample time `t` at which it tripped (s).
+  double time;
+  // For `IMPADM_FAULT_STALE`: the force's age `t − force_time` (s; NaN for a NaN stamp);
+  // else 0.
+  double age;
+} impadm_safety_fault;
+
+// How often each guard acted since the handle was created, reset or given new guards.
+typedef struct impadm_guard_activity {
+  // Samples whose effort was saturated.
+  uint64_t saturated;
+  // Samples whose set-point was rate-limited.
+  uint64_t rate_limited;
+  // Faults latched.
+  uint64_t faults;
+  // Samples commanded by the fallback.
+  uint64_t fallback;
+  // Faults that cleared (by `recover_after` or `impadm_controller_clear_fault`).
+  uint64_t recoveries;
+} impadm_guard_activity;
 
 #ifdef __cplusplus
 extern "C" {
@@ -262,8 +334,12 @@ enum impadm_status impadm_controller_command(const struct impadm_controller *h,
 // contact point, the measured contact force on the robot `force` (N; `−k_e x` against a
 // spring at rest at the contact point), and the command `reference` (NULL: the
 // scenario's command at `t`). Writes the command to `*out`. Call it every sample period; it does
-// not allocate, lock or make a system call on success (docs/C_API.md). On
-// `IMPADM_ERROR_NON_FINITE_INPUT` the controller is unchanged.
+// not allocate, lock or make a system call on success (docs/C_API.md). With no safety guard on,
+// a non-finite input is `IMPADM_ERROR_NON_FINITE_INPUT` and the controller is unchanged; with a
+// guard on (`impadm_controller_set_safety`, a scenario's `[safety]`) a non-finite measurement or
+// reference latches a fault instead, the fallback's command is written and the status is
+// `IMPADM_OK` (`t` must still be finite). The force is taken as measured at `t`
+// (`impadm_mass_update_stamped` says when it was).
 //
 // # Safety
 // `h` is a live handle; `reference` is NULL or points to an `impadm_ref1`; `out` points to
@@ -276,12 +352,29 @@ enum impadm_status impadm_mass_update(struct impadm_controller *h,
                                       const struct impadm_ref1 *reference,
                                       struct impadm_mass_command *out);
 
+// As `impadm_mass_update`, with the time `force_time` (s, the clock of `t`) at which `force`
+// was measured: with `stale_after` set, a force older than that (`t − force_time >
+// stale_after`, or a NaN stamp) latches an `IMPADM_FAULT_STALE` fault and the fallback holds
+// the last good force. Without the stale guard the stamp is only checked finite (guards off).
+//
+// # Safety
+// As `impadm_mass_update`.
+enum impadm_status impadm_mass_update_stamped(struct impadm_controller *h,
+                                              double t,
+                                              double x,
+                                              double v,
+                                              double force,
+                                              double force_time,
+                                              const struct impadm_ref1 *reference,
+                                              struct impadm_mass_command *out);
+
 // One arm sample: time `t` (s), joint angles `q[2]` (rad), joint rates `qdot[2]` (rad/s), the
 // measured contact force on the end effector `force[2]` (N, base frame), and the command
 // `reference` along the wall's normal from the contact point (NULL: the scenario's command at
-// `t`). Writes the joint command to `*out`. As `impadm_mass_update` otherwise; an admittance
-// set-point outside the workspace or at a singularity is `IMPADM_ERROR_UNREACHABLE` or
-// `IMPADM_ERROR_SINGULAR`.
+// `t`). Writes the joint command to `*out`. As `impadm_mass_update` otherwise; with no safety
+// guard on, an admittance set-point outside the workspace or at a singularity is
+// `IMPADM_ERROR_UNREACHABLE` or `IMPADM_ERROR_SINGULAR`; with a guard on it latches an
+// `IMPADM_FAULT_CONTROL` fault and the fallback's command is written (`IMPADM_OK`).
 //
 // # Safety
 // `h` is a live handle; `q`, `qdot`, `force` each point to two doubles; `reference` is NULL or
@@ -293,6 +386,20 @@ enum impadm_status impadm_arm_update(struct impadm_controller *h,
                                      const double *force,
                                      const struct impadm_ref1 *reference,
                                      struct impadm_arm_command *out);
+
+// As `impadm_arm_update`, with the time `force_time` (s, the clock of `t`) at which `force` was
+// measured (see `impadm_mass_update_stamped`).
+//
+// # Safety
+// As `impadm_arm_update`.
+enum impadm_status impadm_arm_update_stamped(struct impadm_controller *h,
+                                             double t,
+                                             const double *q,
+                                             const double *qdot,
+                                             const double *force,
+                                             double force_time,
+                                             const struct impadm_ref1 *reference,
+                                             struct impadm_arm_command *out);
 
 // The drive's position servo of the 1-DOF plant (eq 2.6), as the simulator runs it: the force
 // `k_p (x_d + ẋ_d (t − t_k) − x) − k_v ẋ` at time `t` and state `(x, v)` for the set-point
@@ -325,6 +432,80 @@ enum impadm_status impadm_arm_servo_torque(struct impadm_controller *h,
                                            const double *setpoint,
                                            const double *setpoint_rate,
                                            double *torque_out);
+
+// Fills `*out` with every guard off (all limits 0) and `retarget_time` 0.1 s.
+//
+// # Safety
+// `out` points to writable memory for an `impadm_safety_params`.
+enum impadm_status impadm_safety_params_off(struct impadm_safety_params *out);
+
+// Replaces the handle's guards with `*params` (0 = off): the values are checked (an invalid one
+// is `IMPADM_ERROR_INVALID_PARAMETER`, the message naming `safety.<field>` and the value, and
+// the handle is unchanged), then the controller is rebuilt with them and reset (as
+// `impadm_controller_reset`: fault and counters cleared; a desired impedance set by a retarget
+// is kept). All limits 0 gives the unguarded controller's behaviour exactly. Not real-time
+// (it allocates): call it before the loop or while the robot is stopped.
+//
+// # Safety
+// `h` is a live handle; `params` points to a valid `impadm_safety_params`.
+enum impadm_status impadm_controller_set_safety(struct impadm_controller *h,
+                                                const struct impadm_safety_params *params);
+
+// The handle's guards (0 = off): a scenario's `[safety]` or the last
+// `impadm_controller_set_safety`.
+//
+// # Safety
+// `h` is a live handle; `out` points to writable memory for an `impadm_safety_params`.
+enum impadm_status impadm_controller_safety(const struct impadm_controller *h,
+                                            struct impadm_safety_params *out);
+
+// The latched fault: `active` 0 when none (then `kind` is `IMPADM_FAULT_NONE`), else what
+// tripped it and the sample time. While a fault is latched every update returns the fallback's
+// command (the impedance law on the last good measurements) with `IMPADM_OK`.
+//
+// # Safety
+// `h` is a live handle; `out` points to writable memory for an `impadm_safety_fault`.
+enum impadm_status impadm_controller_fault(const struct impadm_controller *h,
+                                           struct impadm_safety_fault *out);
+
+// Clears a latched fault (nothing when none): from the next update the controller runs again,
+// reset so that it restarts from the measured state. Does not allocate.
+//
+// # Safety
+// `h` is a live handle.
+enum impadm_status impadm_controller_clear_fault(struct impadm_controller *h);
+
+// How often each guard acted (samples saturated, rate-limited, commanded by the fallback; faults
+// latched and cleared) since the handle was created, reset or given new guards.
+//
+// # Safety
+// `h` is a live handle; `out` points to writable memory for an `impadm_guard_activity`.
+enum impadm_status impadm_controller_guard_activity(const struct impadm_controller *h,
+                                                    struct impadm_guard_activity *out);
+
+// Changes the 1-DOF desired impedance to `M_d = inertia` (kg), `D_d = damping` (N s/m),
+// `K_d = stiffness` (N/m) without a bump: from the next update the parameters move linearly
+// to the new ones over the guards' `retarget_time` (at once if 0), with or without guards on.
+// An invalid value (not finite and > 0) is `IMPADM_ERROR_INVALID_PARAMETER` naming
+// `target.<field>`, and nothing changes. Does not allocate on success.
+//
+// # Safety
+// `h` is a live handle.
+enum impadm_status impadm_mass_retarget(struct impadm_controller *h,
+                                        double inertia,
+                                        double damping,
+                                        double stiffness);
+
+// Changes the arm's desired impedance without a bump, as `impadm_mass_retarget`: `normal[3]`
+// and `tangential[3]` are `{M_d, D_d, K_d}` along the wall's normal and its tangent. An invalid
+// value is `IMPADM_ERROR_INVALID_PARAMETER` naming `target.normal.<field>` or
+// `target.tangential.<field>`.
+//
+// # Safety
+// `h` is a live handle; `normal` and `tangential` each point to three doubles.
+enum impadm_status impadm_arm_retarget(struct impadm_controller *h,
+                                       const double *normal,
+                                       const double *tangential);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -8,14 +8,16 @@ use crate::error::{
 };
 use crate::handle::{ArmController, Handle, MassController};
 use crate::{
-    impadm_arm_command, impadm_command_kind, impadm_controller, impadm_mass_command,
-    impadm_mass_params, impadm_phase, impadm_plant, impadm_ref1,
+    impadm_arm_command, impadm_command_kind, impadm_controller, impadm_fault_kind,
+    impadm_guard_activity, impadm_mass_command, impadm_mass_params, impadm_phase, impadm_plant,
+    impadm_ref1, impadm_safety_fault, impadm_safety_params,
 };
-use impadm::arm::{ArmKinematics, ArmSetpoint};
+use impadm::arm::{ArmKinematics, ArmSetpoint, ArmTarget};
 use impadm::control::{ControllerKind, ControllerSpec, Phase};
 use impadm::mass::{MassKinematics, MassSetpoint, MassSetup, ServoGains};
 use impadm::plant::Command;
 use impadm::profile::{CommandProfile, Ref1};
+use impadm::safety::{FaultKind, SafetyFault, SafetyParams};
 use impadm::target::TargetImpedance;
 use impadm::timing::Timing;
 use nalgebra::Vector2;
@@ -526,8 +528,12 @@ pub unsafe extern "C" fn impadm_controller_command(
 /// contact point, the measured contact force on the robot `force` (N; `−k_e x` against a
 /// spring at rest at the contact point), and the command `reference` (NULL: the
 /// scenario's command at `t`). Writes the command to `*out`. Call it every sample period; it does
-/// not allocate, lock or make a system call on success (docs/C_API.md). On
-/// `IMPADM_ERROR_NON_FINITE_INPUT` the controller is unchanged.
+/// not allocate, lock or make a system call on success (docs/C_API.md). With no safety guard on,
+/// a non-finite input is `IMPADM_ERROR_NON_FINITE_INPUT` and the controller is unchanged; with a
+/// guard on (`impadm_controller_set_safety`, a scenario's `[safety]`) a non-finite measurement or
+/// reference latches a fault instead, the fallback's command is written and the status is
+/// `IMPADM_OK` (`t` must still be finite). The force is taken as measured at `t`
+/// (`impadm_mass_update_stamped` says when it was).
 ///
 /// # Safety
 /// `h` is a live handle; `reference` is NULL or points to an `impadm_ref1`; `out` points to
@@ -542,52 +548,115 @@ pub unsafe extern "C" fn impadm_mass_update(
     reference: *const impadm_ref1,
     out: *mut impadm_mass_command,
 ) -> impadm_status {
-    guard(|| {
-        // SAFETY (every block): the caller's promise above.
-        let c = mass_of(unsafe { handle_mut(h) }?, "impadm_mass_update")?;
-        let r = unsafe { self::reference(reference) }?;
-        if out.is_null() {
-            return Err(Failure::null("out"));
-        }
-        finite(&[t, x, v, force], &["t", "x", "v", "force"])?;
-        reference_finite(&r)?;
-        let cmd = match c.update(t, MassKinematics { x, v }, force, r)? {
-            Command::Effort(f) => impadm_mass_command {
-                kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
-                effort: f,
-                setpoint: 0.0,
-                setpoint_rate: 0.0,
-                weight: 0.0,
-            },
-            Command::Setpoint(sp) => impadm_mass_command {
-                kind: impadm_command_kind::IMPADM_COMMAND_SETPOINT,
-                effort: 0.0,
-                setpoint: sp.x,
-                setpoint_rate: sp.v,
-                weight: 1.0,
-            },
-            Command::Blend {
-                effort,
-                setpoint,
-                weight,
-            } => impadm_mass_command {
-                kind: impadm_command_kind::IMPADM_COMMAND_BLEND,
-                effort,
-                setpoint: setpoint.x,
-                setpoint_rate: setpoint.v,
-                weight,
-            },
-        };
-        unsafe { write(out, cmd, "out") }
+    // SAFETY: the caller's promise above.
+    guard(|| unsafe { mass_update(h, t, x, v, force, t, reference, out, "impadm_mass_update") })
+}
+
+/// As `impadm_mass_update`, with the time `force_time` (s, the clock of `t`) at which `force`
+/// was measured: with `stale_after` set, a force older than that (`t − force_time >
+/// stale_after`, or a NaN stamp) latches an `IMPADM_FAULT_STALE` fault and the fallback holds
+/// the last good force. Without the stale guard the stamp is only checked finite (guards off).
+///
+/// # Safety
+/// As `impadm_mass_update`.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)] // the C signature: plain doubles, no struct to fill
+pub unsafe extern "C" fn impadm_mass_update_stamped(
+    h: *mut impadm_controller,
+    t: f64,
+    x: f64,
+    v: f64,
+    force: f64,
+    force_time: f64,
+    reference: *const impadm_ref1,
+    out: *mut impadm_mass_command,
+) -> impadm_status {
+    // SAFETY: the caller's promise above.
+    guard(|| unsafe {
+        mass_update(
+            h,
+            t,
+            x,
+            v,
+            force,
+            force_time,
+            reference,
+            out,
+            "impadm_mass_update_stamped",
+        )
     })
+}
+
+/// The body of the 1-DOF updates.
+///
+/// # Safety
+/// As `impadm_mass_update`.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+unsafe fn mass_update(
+    h: *mut impadm_controller,
+    t: f64,
+    x: f64,
+    v: f64,
+    force: f64,
+    force_time: f64,
+    reference: *const impadm_ref1,
+    out: *mut impadm_mass_command,
+    call: &str,
+) -> Result<(), Failure> {
+    // SAFETY (every block): the caller's promise above.
+    let c = mass_of(unsafe { handle_mut(h) }?, call)?;
+    let r = unsafe { self::reference(reference) }?;
+    if out.is_null() {
+        return Err(Failure::null("out"));
+    }
+    if c.safe.guards_on {
+        // The guard checks the measurements; the clock must be a number.
+        finite(&[t], &["t"])?;
+    } else {
+        finite(
+            &[t, x, v, force, force_time],
+            &["t", "x", "v", "force", "force_time"],
+        )?;
+        reference_finite(&r)?;
+    }
+    let cmd = match c.update(t, MassKinematics { x, v }, force, force_time, r)? {
+        Command::Effort(f) => impadm_mass_command {
+            kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
+            effort: f,
+            setpoint: 0.0,
+            setpoint_rate: 0.0,
+            weight: 0.0,
+        },
+        Command::Setpoint(sp) => impadm_mass_command {
+            kind: impadm_command_kind::IMPADM_COMMAND_SETPOINT,
+            effort: 0.0,
+            setpoint: sp.x,
+            setpoint_rate: sp.v,
+            weight: 1.0,
+        },
+        Command::Blend {
+            effort,
+            setpoint,
+            weight,
+        } => impadm_mass_command {
+            kind: impadm_command_kind::IMPADM_COMMAND_BLEND,
+            effort,
+            setpoint: setpoint.x,
+            setpoint_rate: setpoint.v,
+            weight,
+        },
+    };
+    unsafe { write(out, cmd, "out") }
 }
 
 /// One arm sample: time `t` (s), joint angles `q[2]` (rad), joint rates `qdot[2]` (rad/s), the
 /// measured contact force on the end effector `force[2]` (N, base frame), and the command
 /// `reference` along the wall's normal from the contact point (NULL: the scenario's command at
-/// `t`). Writes the joint command to `*out`. As `impadm_mass_update` otherwise; an admittance
-/// set-point outside the workspace or at a singularity is `IMPADM_ERROR_UNREACHABLE` or
-/// `IMPADM_ERROR_SINGULAR`.
+/// `t`). Writes the joint command to `*out`. As `impadm_mass_update` otherwise; with no safety
+/// guard on, an admittance set-point outside the workspace or at a singularity is
+/// `IMPADM_ERROR_UNREACHABLE` or `IMPADM_ERROR_SINGULAR`; with a guard on it latches an
+/// `IMPADM_FAULT_CONTROL` fault and the fallback's command is written (`IMPADM_OK`).
 ///
 /// # Safety
 /// `h` is a live handle; `q`, `qdot`, `force` each point to two doubles; `reference` is NULL or
@@ -602,56 +671,132 @@ pub unsafe extern "C" fn impadm_arm_update(
     reference: *const impadm_ref1,
     out: *mut impadm_arm_command,
 ) -> impadm_status {
-    guard(|| {
-        // SAFETY (every block): the caller's promise above.
-        let c = arm_of(unsafe { handle_mut(h) }?, "impadm_arm_update")?;
-        let q = unsafe { read2(q, "q") }?;
-        let qd = unsafe { read2(qdot, "qdot") }?;
-        let f = unsafe { read2(force, "force") }?;
-        let r = unsafe { self::reference(reference) }?;
-        if out.is_null() {
-            return Err(Failure::null("out"));
-        }
+    // SAFETY: the caller's promise above.
+    guard(|| unsafe {
+        arm_update(
+            h,
+            t,
+            q,
+            qdot,
+            force,
+            None,
+            reference,
+            out,
+            "impadm_arm_update",
+        )
+    })
+}
+
+/// As `impadm_arm_update`, with the time `force_time` (s, the clock of `t`) at which `force` was
+/// measured (see `impadm_mass_update_stamped`).
+///
+/// # Safety
+/// As `impadm_arm_update`.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)] // the C signature
+pub unsafe extern "C" fn impadm_arm_update_stamped(
+    h: *mut impadm_controller,
+    t: f64,
+    q: *const f64,
+    qdot: *const f64,
+    force: *const f64,
+    force_time: f64,
+    reference: *const impadm_ref1,
+    out: *mut impadm_arm_command,
+) -> impadm_status {
+    // SAFETY: the caller's promise above.
+    guard(|| unsafe {
+        arm_update(
+            h,
+            t,
+            q,
+            qdot,
+            force,
+            Some(force_time),
+            reference,
+            out,
+            "impadm_arm_update_stamped",
+        )
+    })
+}
+
+/// The body of the arm updates (`force_time` `None`: measured at `t`).
+///
+/// # Safety
+/// As `impadm_arm_update`.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+unsafe fn arm_update(
+    h: *mut impadm_controller,
+    t: f64,
+    q: *const f64,
+    qdot: *const f64,
+    force: *const f64,
+    force_time: Option<f64>,
+    reference: *const impadm_ref1,
+    out: *mut impadm_arm_command,
+    call: &str,
+) -> Result<(), Failure> {
+    // SAFETY (every block): the caller's promise above.
+    let c = arm_of(unsafe { handle_mut(h) }?, call)?;
+    let q = unsafe { read2(q, "q") }?;
+    let qd = unsafe { read2(qdot, "qdot") }?;
+    let f = unsafe { read2(force, "force") }?;
+    let r = unsafe { self::reference(reference) }?;
+    if out.is_null() {
+        return Err(Failure::null("out"));
+    }
+    let force_time = force_time.unwrap_or(t);
+    if c.safe.guards_on {
+        finite(&[t], &["t"])?;
+    } else {
         finite(
-            &[t, q[0], q[1], qd[0], qd[1], f[0], f[1]],
+            &[t, q[0], q[1], qd[0], qd[1], f[0], f[1], force_time],
             &[
-                "t", "q[0]", "q[1]", "qdot[0]", "qdot[1]", "force[0]", "force[1]",
+                "t",
+                "q[0]",
+                "q[1]",
+                "qdot[0]",
+                "qdot[1]",
+                "force[0]",
+                "force[1]",
+                "force_time",
             ],
         )?;
         reference_finite(&r)?;
-        let kin = ArmKinematics {
-            q: Vector2::from(q),
-            q_dot: Vector2::from(qd),
-        };
-        let cmd = match c.update(t, kin, Vector2::from(f), r)? {
-            Command::Effort(tau) => impadm_arm_command {
-                kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
-                effort: [tau[0], tau[1]],
-                setpoint: [0.0; 2],
-                setpoint_rate: [0.0; 2],
-                weight: 0.0,
-            },
-            Command::Setpoint(sp) => impadm_arm_command {
-                kind: impadm_command_kind::IMPADM_COMMAND_SETPOINT,
-                effort: [0.0; 2],
-                setpoint: [sp.q[0], sp.q[1]],
-                setpoint_rate: [sp.q_dot[0], sp.q_dot[1]],
-                weight: 1.0,
-            },
-            Command::Blend {
-                effort,
-                setpoint,
-                weight,
-            } => impadm_arm_command {
-                kind: impadm_command_kind::IMPADM_COMMAND_BLEND,
-                effort: [effort[0], effort[1]],
-                setpoint: [setpoint.q[0], setpoint.q[1]],
-                setpoint_rate: [setpoint.q_dot[0], setpoint.q_dot[1]],
-                weight,
-            },
-        };
-        unsafe { write(out, cmd, "out") }
-    })
+    }
+    let kin = ArmKinematics {
+        q: Vector2::from(q),
+        q_dot: Vector2::from(qd),
+    };
+    let cmd = match c.update(t, kin, Vector2::from(f), force_time, r)? {
+        Command::Effort(tau) => impadm_arm_command {
+            kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
+            effort: [tau[0], tau[1]],
+            setpoint: [0.0; 2],
+            setpoint_rate: [0.0; 2],
+            weight: 0.0,
+        },
+        Command::Setpoint(sp) => impadm_arm_command {
+            kind: impadm_command_kind::IMPADM_COMMAND_SETPOINT,
+            effort: [0.0; 2],
+            setpoint: [sp.q[0], sp.q[1]],
+            setpoint_rate: [sp.q_dot[0], sp.q_dot[1]],
+            weight: 1.0,
+        },
+        Command::Blend {
+            effort,
+            setpoint,
+            weight,
+        } => impadm_arm_command {
+            kind: impadm_command_kind::IMPADM_COMMAND_BLEND,
+            effort: [effort[0], effort[1]],
+            setpoint: [setpoint.q[0], setpoint.q[1]],
+            setpoint_rate: [setpoint.q_dot[0], setpoint.q_dot[1]],
+            weight,
+        },
+    };
+    unsafe { write(out, cmd, "out") }
 }
 
 /// The drive's position servo of the 1-DOF plant (eq 2.6), as the simulator runs it: the force
@@ -742,5 +887,224 @@ pub unsafe extern "C" fn impadm_arm_servo_torque(
         };
         let tau = c.servo(t, t_k, kin, sp);
         unsafe { write(torque_out.cast::<[f64; 2]>(), tau, "torque_out") }
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// The safety layer.
+
+/// The C struct's 0 = off as the core's `None`.
+fn opt(v: f64) -> Option<f64> {
+    if v == 0.0 { None } else { Some(v) }
+}
+
+fn safety_from_c(p: &impadm_safety_params) -> SafetyParams {
+    SafetyParams {
+        effort_limit: opt(p.effort_limit),
+        setpoint_velocity_limit: opt(p.setpoint_velocity_limit),
+        setpoint_acceleration_limit: opt(p.setpoint_acceleration_limit),
+        duty_step_limit: opt(p.duty_step_limit),
+        stale_after: opt(p.stale_after),
+        recover_after: opt(p.recover_after),
+        force_filter: opt(p.force_filter),
+        retarget_time: p.retarget_time,
+    }
+}
+
+fn safety_to_c(p: &SafetyParams) -> impadm_safety_params {
+    let z = |v: Option<f64>| v.unwrap_or(0.0);
+    impadm_safety_params {
+        effort_limit: z(p.effort_limit),
+        setpoint_velocity_limit: z(p.setpoint_velocity_limit),
+        setpoint_acceleration_limit: z(p.setpoint_acceleration_limit),
+        duty_step_limit: z(p.duty_step_limit),
+        stale_after: z(p.stale_after),
+        recover_after: z(p.recover_after),
+        force_filter: z(p.force_filter),
+        retarget_time: p.retarget_time,
+    }
+}
+
+/// Fills `*out` with every guard off (all limits 0) and `retarget_time` 0.1 s.
+///
+/// # Safety
+/// `out` points to writable memory for an `impadm_safety_params`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn impadm_safety_params_off(out: *mut impadm_safety_params) -> impadm_status {
+    // SAFETY: the caller's promise above.
+    guard(|| unsafe { write(out, safety_to_c(&SafetyParams::OFF), "out") })
+}
+
+/// Replaces the handle's guards with `*params` (0 = off): the values are checked (an invalid one
+/// is `IMPADM_ERROR_INVALID_PARAMETER`, the message naming `safety.<field>` and the value, and
+/// the handle is unchanged), then the controller is rebuilt with them and reset (as
+/// `impadm_controller_reset`: fault and counters cleared; a desired impedance set by a retarget
+/// is kept). All limits 0 gives the unguarded controller's behaviour exactly. Not real-time
+/// (it allocates): call it before the loop or while the robot is stopped.
+///
+/// # Safety
+/// `h` is a live handle; `params` points to a valid `impadm_safety_params`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn impadm_controller_set_safety(
+    h: *mut impadm_controller,
+    params: *const impadm_safety_params,
+) -> impadm_status {
+    guard(|| {
+        // SAFETY (both): the caller's promise above.
+        let h = unsafe { handle_mut(h) }?;
+        let p = unsafe { read(params, "params") }?;
+        h.set_safety(&safety_from_c(&p))
+    })
+}
+
+/// The handle's guards (0 = off): a scenario's `[safety]` or the last
+/// `impadm_controller_set_safety`.
+///
+/// # Safety
+/// `h` is a live handle; `out` points to writable memory for an `impadm_safety_params`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn impadm_controller_safety(
+    h: *const impadm_controller,
+    out: *mut impadm_safety_params,
+) -> impadm_status {
+    // SAFETY (both): the caller's promise above.
+    guard(|| unsafe { write(out, safety_to_c(&handle_ref(h)?.safety()), "out") })
+}
+
+/// The latched fault: `active` 0 when none (then `kind` is `IMPADM_FAULT_NONE`), else what
+/// tripped it and the sample time. While a fault is latched every update returns the fallback's
+/// command (the impedance law on the last good measurements) with `IMPADM_OK`.
+///
+/// # Safety
+/// `h` is a live handle; `out` points to writable memory for an `impadm_safety_fault`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn impadm_controller_fault(
+    h: *const impadm_controller,
+    out: *mut impadm_safety_fault,
+) -> impadm_status {
+    guard(|| {
+        // SAFETY (both): the caller's promise above.
+        let f = unsafe { handle_ref(h) }?.fault();
+        unsafe { write(out, fault_to_c(f), "out") }
+    })
+}
+
+fn fault_to_c(f: Option<SafetyFault>) -> impadm_safety_fault {
+    use impadm_fault_kind::*;
+    let Some(f) = f else {
+        return impadm_safety_fault {
+            active: 0,
+            kind: IMPADM_FAULT_NONE,
+            time: 0.0,
+            age: 0.0,
+        };
+    };
+    let (kind, age) = match f.kind {
+        FaultKind::Kinematics => (IMPADM_FAULT_KINEMATICS, 0.0),
+        FaultKind::Force => (IMPADM_FAULT_FORCE, 0.0),
+        FaultKind::Reference => (IMPADM_FAULT_REFERENCE, 0.0),
+        FaultKind::Stale(age) => (IMPADM_FAULT_STALE, age),
+        FaultKind::Control(_) => (IMPADM_FAULT_CONTROL, 0.0),
+        FaultKind::Command => (IMPADM_FAULT_COMMAND, 0.0),
+    };
+    impadm_safety_fault {
+        active: 1,
+        kind,
+        time: f.time,
+        age,
+    }
+}
+
+/// Clears a latched fault (nothing when none): from the next update the controller runs again,
+/// reset so that it restarts from the measured state. Does not allocate.
+///
+/// # Safety
+/// `h` is a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn impadm_controller_clear_fault(h: *mut impadm_controller) -> impadm_status {
+    guard(|| {
+        // SAFETY: the caller's promise above.
+        unsafe { handle_mut(h) }?.clear_fault();
+        Ok(())
+    })
+}
+
+/// How often each guard acted (samples saturated, rate-limited, commanded by the fallback; faults
+/// latched and cleared) since the handle was created, reset or given new guards.
+///
+/// # Safety
+/// `h` is a live handle; `out` points to writable memory for an `impadm_guard_activity`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn impadm_controller_guard_activity(
+    h: *const impadm_controller,
+    out: *mut impadm_guard_activity,
+) -> impadm_status {
+    guard(|| {
+        // SAFETY (both): the caller's promise above.
+        let a = unsafe { handle_ref(h) }?.activity();
+        let a = impadm_guard_activity {
+            saturated: a.saturated,
+            rate_limited: a.rate_limited,
+            faults: a.faults,
+            fallback: a.fallback,
+            recoveries: a.recoveries,
+        };
+        unsafe { write(out, a, "out") }
+    })
+}
+
+/// Changes the 1-DOF desired impedance to `M_d = inertia` (kg), `D_d = damping` (N s/m),
+/// `K_d = stiffness` (N/m) without a bump: from the next update the parameters move linearly
+/// to the new ones over the guards' `retarget_time` (at once if 0), with or without guards on.
+/// An invalid value (not finite and > 0) is `IMPADM_ERROR_INVALID_PARAMETER` naming
+/// `target.<field>`, and nothing changes. Does not allocate on success.
+///
+/// # Safety
+/// `h` is a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn impadm_mass_retarget(
+    h: *mut impadm_controller,
+    inertia: f64,
+    damping: f64,
+    stiffness: f64,
+) -> impadm_status {
+    guard(|| {
+        // SAFETY: the caller's promise above.
+        let c = mass_of(unsafe { handle_mut(h) }?, "impadm_mass_retarget")?;
+        c.retarget(TargetImpedance {
+            inertia,
+            damping,
+            stiffness,
+        })
+    })
+}
+
+/// Changes the arm's desired impedance without a bump, as `impadm_mass_retarget`: `normal[3]`
+/// and `tangential[3]` are `{M_d, D_d, K_d}` along the wall's normal and its tangent. An invalid
+/// value is `IMPADM_ERROR_INVALID_PARAMETER` naming `target.normal.<field>` or
+/// `target.tangential.<field>`.
+///
+/// # Safety
+/// `h` is a live handle; `normal` and `tangential` each point to three doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn impadm_arm_retarget(
+    h: *mut impadm_controller,
+    normal: *const f64,
+    tangential: *const f64,
+) -> impadm_status {
+    guard(|| {
+        // SAFETY (every block): the caller's promise above; `[f64; 3]` has `f64`'s alignment.
+        let c = arm_of(unsafe { handle_mut(h) }?, "impadm_arm_retarget")?;
+        let n = unsafe { read(normal.cast::<[f64; 3]>(), "normal") }?;
+        let t = unsafe { read(tangential.cast::<[f64; 3]>(), "tangential") }?;
+        let imp = |v: [f64; 3]| TargetImpedance {
+            inertia: v[0],
+            damping: v[1],
+            stiffness: v[2],
+        };
+        c.retarget(ArmTarget {
+            normal: imp(n),
+            tangential: imp(t),
+        })
     })
 }

@@ -2,14 +2,22 @@
 //! calls (the plant for the drive's servo law and the reference mapping, the command profile for
 //! a NULL reference). Safe code only; `api.rs` holds the `extern "C"` shims.
 
+use crate::error::IMPADM_ERROR_NON_FINITE_INPUT;
 use crate::error::{Failure, IMPADM_ERROR_INVALID_PARAMETER, IMPADM_ERROR_NO_SUCH_RUN};
 use crate::error::{IMPADM_ERROR_SCENARIO, IMPADM_ERROR_SINGULAR, IMPADM_ERROR_UNREACHABLE};
-use impadm::arm::{ArmIo, ArmKinematics, ArmLaws, ArmPlant, ArmSetpoint, ArmSetup};
-use impadm::control::{AnyController, ControlError, Controller, ControllerSpec, Phase};
+use impadm::arm::{ArmIo, ArmKinematics, ArmLaws, ArmPlant, ArmSetpoint, ArmSetup, ArmTarget};
+use impadm::control::{
+    AnyController, ControlError, Controller, ControllerSpec, Phase, SwitchedLaws,
+};
 use impadm::error::FaultReason;
 use impadm::mass::{MassIo, MassKinematics, MassLaws, MassPlant, MassSetpoint, MassSetup};
+use impadm::plant::IoInput;
 use impadm::plant::{Command, Input, IoCommand, Plant};
 use impadm::profile::{CommandProfile, Ref1};
+use impadm::safety::{
+    FaultKind, GuardActivity, GuardSignals, Guarded, Retarget, SafetyFault, SafetyParams, guarded,
+};
+use impadm::target::TargetImpedance;
 use impadm::timing::Timing;
 use impadm_scenario::Setup;
 use nalgebra::{Vector2, Vector4};
@@ -19,9 +27,166 @@ use nalgebra::{Vector2, Vector4};
 const MASS_INPUTS: &str = "x, ẋ, F̃";
 const ARM_INPUTS: &str = "x, ẋ, F_x, y, ẏ, F_y";
 
+/// A controller inside the safety layer, with what it takes to rebuild it (`set_safety`).
+///
+/// The handle always holds a [`Guarded`]; with no guard on, `update` calls the wrapped
+/// [`AnyController`] directly, so the commands, the errors and the real-time cost are exactly
+/// those of the unguarded controller (the shims check the inputs finite). With a guard on, every
+/// measurement goes to the guard: a non-finite or stale one, or a control error, latches a fault
+/// and the fallback's command is returned.
+pub(crate) struct Safe<L: SwitchedLaws<I> + Retarget, I: GuardSignals> {
+    pub(crate) controller: Guarded<L, I, AnyController<L, I>>,
+    /// Whether any guard is on (a limit, the stale check, the recovery, the filter, the duty
+    /// bound): then the guard sees every input.
+    pub(crate) guards_on: bool,
+    /// Guards off, a retarget requested and not yet complete: the ramp runs in the safety
+    /// layer's update (`Guarded` moves the laws' parameters), the errors stay errors.
+    ramping: bool,
+    /// The laws with the latest requested desired impedance (to rebuild).
+    laws: L,
+    spec: ControllerSpec,
+    timing: Timing,
+    inputs: &'static str,
+}
+
+/// Whether any guard of `p` is on (`retarget_time` is a setting of `retarget`, not a guard).
+pub(crate) fn any_guard(p: &SafetyParams) -> bool {
+    !SafetyParams {
+        retarget_time: SafetyParams::OFF.retarget_time,
+        ..*p
+    }
+    .is_off()
+}
+
+impl<L, I> Safe<L, I>
+where
+    I: GuardSignals,
+    L: SwitchedLaws<I> + Retarget + Clone,
+{
+    fn new(
+        laws: L,
+        spec: &ControllerSpec,
+        timing: &Timing,
+        inputs: &'static str,
+        params: &SafetyParams,
+    ) -> Result<Self, Failure> {
+        let controller = guarded(laws.clone(), spec, timing, inputs, params).map_err(param)?;
+        Ok(Self {
+            controller,
+            guards_on: any_guard(params),
+            ramping: false,
+            laws,
+            spec: spec.clone(),
+            timing: *timing,
+            inputs,
+        })
+    }
+
+    /// One sample whose force was measured at `force_time`.
+    #[inline]
+    fn update(&mut self, input: &IoInput<I>, force_time: f64) -> Result<IoCommand<I>, Failure> {
+        if self.guards_on {
+            // Never an error: a control error is the guard's fault.
+            return self
+                .controller
+                .update_stamped(input, force_time)
+                .map_err(control);
+        }
+        if !self.ramping {
+            return self.controller.inner_mut().update(input).map_err(control);
+        }
+        self.ramp_update(input)
+    }
+
+    /// Guards off, a retarget in progress: the sample runs through the safety layer (which moves
+    /// the desired impedance), a control error is still returned as one.
+    #[cold]
+    fn ramp_update(&mut self, input: &IoInput<I>) -> Result<IoCommand<I>, Failure> {
+        let cmd = self.controller.update(input).map_err(control)?;
+        if self.controller.target() == self.laws.target() {
+            self.ramping = false;
+        }
+        match self.controller.clear_fault() {
+            None => Ok(cmd),
+            Some(f) => Err(guard_off_fault(f)),
+        }
+    }
+
+    /// Replaces the guards (the controller is rebuilt and reset; a retarget already requested
+    /// is kept, complete). On an error the controller is unchanged.
+    fn set_safety(&mut self, params: &SafetyParams) -> Result<(), Failure> {
+        let rebuilt = Self::new(
+            self.laws.clone(),
+            &self.spec,
+            &self.timing,
+            self.inputs,
+            params,
+        )?;
+        *self = rebuilt;
+        Ok(())
+    }
+
+    /// Starts a bumpless change of the desired impedance.
+    fn retarget(&mut self, target: L::Target) -> Result<(), Failure> {
+        self.controller.retarget(target).map_err(param)?;
+        self.laws.set_target(target);
+        self.ramping = !self.guards_on;
+        Ok(())
+    }
+}
+
+impl<L, I> Safe<L, I>
+where
+    I: GuardSignals,
+    L: SwitchedLaws<I> + Retarget,
+{
+    fn duty(&self) -> f64 {
+        if self.guards_on || self.ramping {
+            self.controller.duty()
+        } else {
+            self.controller.inner().duty()
+        }
+    }
+
+    fn phase(&self) -> Phase {
+        if self.guards_on || self.ramping {
+            self.controller.phase()
+        } else {
+            self.controller.inner().phase()
+        }
+    }
+
+    /// Back to the state before the first update (the fault and the counters too; a retarget
+    /// in progress completes at once).
+    fn reset(&mut self) {
+        self.controller.reset();
+        self.ramping = false;
+    }
+}
+
+/// A fault the safety layer latched while no guard is on (during a retarget's ramp) as the
+/// error the unguarded controller returns.
+#[cold]
+fn guard_off_fault(f: SafetyFault) -> Failure {
+    match f.kind {
+        FaultKind::Control(reason) => control(ControlError {
+            reason,
+            position: [f64::NAN; 2],
+        }),
+        kind => Failure::new(
+            IMPADM_ERROR_NON_FINITE_INPUT,
+            format!(
+                "the controller's {} check failed at t = {} s during a retarget",
+                kind.name(),
+                f.time
+            ),
+        ),
+    }
+}
+
 /// A 1-DOF controller with its plant's drive and its command.
 pub(crate) struct MassController {
-    pub(crate) controller: AnyController<MassLaws, MassIo>,
+    pub(crate) safe: Safe<MassLaws, MassIo>,
     pub(crate) plant: MassPlant,
     pub(crate) command: CommandProfile,
     pub(crate) timing: Timing,
@@ -29,7 +194,7 @@ pub(crate) struct MassController {
 
 /// An arm controller with its plant's drive and wall, and its command.
 pub(crate) struct ArmController {
-    pub(crate) controller: AnyController<ArmLaws, ArmIo>,
+    pub(crate) safe: Safe<ArmLaws, ArmIo>,
     pub(crate) plant: ArmPlant,
     pub(crate) command: CommandProfile,
     pub(crate) timing: Timing,
@@ -47,13 +212,18 @@ fn param(e: impadm::ParamError) -> Failure {
 }
 
 impl MassController {
-    /// The controller `spec` names for `setup`, after validating both.
+    /// The controller `spec` names for `setup` (with its `safety`), after validating both.
     pub(crate) fn new(setup: &MassSetup, spec: &ControllerSpec) -> Result<Self, Failure> {
         setup.validate().map_err(param)?;
-        let controller = AnyController::new(setup.laws(), spec, &setup.sim.timing, MASS_INPUTS)
-            .map_err(param)?;
+        let safe = Safe::new(
+            setup.laws(),
+            spec,
+            &setup.sim.timing,
+            MASS_INPUTS,
+            &setup.safety,
+        )?;
         Ok(Self {
-            controller,
+            safe,
             plant: setup.plant(),
             command: setup.command.clone(),
             timing: setup.sim.timing,
@@ -61,13 +231,15 @@ impl MassController {
     }
 
     /// One sample: the command for `(t, x, v, force)` with `reference` (or the command profile
-    /// at `t`). Inputs are checked finite by the caller.
+    /// at `t`), the force measured at `force_time`. With no guard on, the inputs are checked
+    /// finite by the caller.
     #[inline]
     pub(crate) fn update(
         &mut self,
         t: f64,
         kin: MassKinematics,
         force: f64,
+        force_time: f64,
         reference: Option<Ref1>,
     ) -> Result<IoCommand<MassIo>, Failure> {
         let r = reference.unwrap_or_else(|| self.command.eval(t));
@@ -77,7 +249,7 @@ impl MassController {
             force,
             reference: self.plant.reference(r),
         };
-        self.controller.update(&input).map_err(control)
+        self.safe.update(&input, force_time)
     }
 
     /// The drive's force (eq 2.6) at `(t, x, v)` tracking `setpoint` issued at `t_k`: the
@@ -86,16 +258,26 @@ impl MassController {
         let state = nalgebra::Vector2::new(kin.x, kin.v);
         self.plant.effort(t, &state, &Command::Setpoint(sp), t_k)
     }
+
+    /// Starts a bumpless change of `M_d, D_d, K_d`.
+    pub(crate) fn retarget(&mut self, target: TargetImpedance) -> Result<(), Failure> {
+        self.safe.retarget(target)
+    }
 }
 
 impl ArmController {
-    /// The controller `spec` names for `setup`, after validating both.
+    /// The controller `spec` names for `setup` (with its `safety`), after validating both.
     pub(crate) fn new(setup: &ArmSetup, spec: &ControllerSpec) -> Result<Self, Failure> {
         setup.validate().map_err(param)?;
-        let controller =
-            AnyController::new(setup.laws(), spec, &setup.sim.timing, ARM_INPUTS).map_err(param)?;
+        let safe = Safe::new(
+            setup.laws(),
+            spec,
+            &setup.sim.timing,
+            ARM_INPUTS,
+            &setup.safety,
+        )?;
         Ok(Self {
-            controller,
+            safe,
             plant: setup.plant(),
             command: setup.command.clone(),
             timing: setup.sim.timing,
@@ -110,6 +292,7 @@ impl ArmController {
         t: f64,
         kin: ArmKinematics,
         force: Vector2<f64>,
+        force_time: f64,
         reference: Option<Ref1>,
     ) -> Result<IoCommand<ArmIo>, Failure> {
         let r = reference.unwrap_or_else(|| self.command.eval(t));
@@ -119,7 +302,7 @@ impl ArmController {
             force,
             reference: self.plant.reference(r),
         };
-        self.controller.update(&input).map_err(control)
+        self.safe.update(&input, force_time)
     }
 
     /// The drive's joint torques (eq 3.16, with the model's `Ĉ q̇ + Ĝ`) at `(t, q, q̇)` tracking
@@ -128,6 +311,11 @@ impl ArmController {
         let state = Vector4::new(kin.q[0], kin.q[1], kin.q_dot[0], kin.q_dot[1]);
         let tau = self.plant.effort(t, &state, &Command::Setpoint(sp), t_k);
         [tau[0], tau[1]]
+    }
+
+    /// Starts a bumpless change of the desired impedance along the normal and the tangent.
+    pub(crate) fn retarget(&mut self, target: ArmTarget) -> Result<(), Failure> {
+        self.safe.retarget(target)
     }
 }
 
@@ -138,13 +326,14 @@ fn control(e: ControlError) -> Failure {
         FaultReason::Unreachable => (IMPADM_ERROR_UNREACHABLE, "set-point outside the workspace"),
         FaultReason::Singular => (IMPADM_ERROR_SINGULAR, "singular Jacobian at the set-point"),
     };
+    let at = if e.position.iter().all(|p| p.is_finite()) {
+        format!(" (position ({:.4}, {:.4}) m)", e.position[0], e.position[1])
+    } else {
+        String::new()
+    };
     Failure::new(
         status,
-        format!(
-            "{what} (position ({:.4}, {:.4}) m); the controller's state is undefined until \
-             impadm_controller_reset",
-            e.position[0], e.position[1]
-        ),
+        format!("{what}{at}; the controller's state is undefined until impadm_controller_reset"),
     )
 }
 
@@ -199,22 +388,62 @@ impl Handle {
 
     pub(crate) fn duty(&self) -> f64 {
         match self {
-            Handle::Mass(c) => c.controller.duty(),
-            Handle::Arm(c) => c.controller.duty(),
+            Handle::Mass(c) => c.safe.duty(),
+            Handle::Arm(c) => c.safe.duty(),
         }
     }
 
     pub(crate) fn phase(&self) -> Phase {
         match self {
-            Handle::Mass(c) => c.controller.phase(),
-            Handle::Arm(c) => c.controller.phase(),
+            Handle::Mass(c) => c.safe.phase(),
+            Handle::Arm(c) => c.safe.phase(),
         }
     }
 
     pub(crate) fn reset(&mut self) {
         match self {
-            Handle::Mass(c) => c.controller.reset(),
-            Handle::Arm(c) => c.controller.reset(),
+            Handle::Mass(c) => c.safe.reset(),
+            Handle::Arm(c) => c.safe.reset(),
+        }
+    }
+
+    /// Replaces the guards: the controller is rebuilt with `params` and reset.
+    pub(crate) fn set_safety(&mut self, params: &SafetyParams) -> Result<(), Failure> {
+        match self {
+            Handle::Mass(c) => c.safe.set_safety(params),
+            Handle::Arm(c) => c.safe.set_safety(params),
+        }
+    }
+
+    /// The guards in use.
+    pub(crate) fn safety(&self) -> SafetyParams {
+        match self {
+            Handle::Mass(c) => *c.safe.controller.params(),
+            Handle::Arm(c) => *c.safe.controller.params(),
+        }
+    }
+
+    /// The latched fault.
+    pub(crate) fn fault(&self) -> Option<SafetyFault> {
+        match self {
+            Handle::Mass(c) => c.safe.controller.fault(),
+            Handle::Arm(c) => c.safe.controller.fault(),
+        }
+    }
+
+    /// Clears the latched fault (the wrapped controller restarts, reset).
+    pub(crate) fn clear_fault(&mut self) -> Option<SafetyFault> {
+        match self {
+            Handle::Mass(c) => c.safe.controller.clear_fault(),
+            Handle::Arm(c) => c.safe.controller.clear_fault(),
+        }
+    }
+
+    /// How often each guard acted since creation or the last reset.
+    pub(crate) fn activity(&self) -> GuardActivity {
+        match self {
+            Handle::Mass(c) => c.safe.controller.activity(),
+            Handle::Arm(c) => c.safe.controller.activity(),
         }
     }
 

@@ -141,3 +141,83 @@ pub struct impadm_mass_params {
 /// An opaque controller. Create it with `impadm_controller_new_from_scenario` or
 /// `impadm_mass_*_new`, free it with `impadm_controller_free`. One thread at a time.
 pub struct impadm_controller(handle::Handle);
+
+/// The safety layer's guards (docs/C_API.md, "The safety layer"). Every limit is a double,
+/// **0 turns that guard off**; a negative, NaN or infinite value is refused. Fill it with
+/// `impadm_safety_params_off` and set what you need.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct impadm_safety_params {
+    /// Each component of an effort is clamped to `±effort_limit` (N for the mass, N m per joint
+    /// for the arm).
+    pub effort_limit: f64,
+    /// Each component of a set-point's rate is bounded by this (m/s; rad/s per joint).
+    pub setpoint_velocity_limit: f64,
+    /// Each component of a set-point's acceleration is bounded by this (m/s²; rad/s²).
+    pub setpoint_acceleration_limit: f64,
+    /// The hybrid's duty may change by at most this much from one switching period to the next,
+    /// in `(0, 1]` (rounded down to whole samples of the period, at least one).
+    pub duty_step_limit: f64,
+    /// A force measured more than this long (s) before the sample's `t` is a fault (`stale`):
+    /// pass the measurement's time to `impadm_mass_update_stamped` / `impadm_arm_update_stamped`.
+    pub stale_after: f64,
+    /// After this long (s) of good inputs a latched fault clears by itself; 0: it stays until
+    /// `impadm_controller_clear_fault`.
+    pub recover_after: f64,
+    /// Cutoff (Hz) of a first-order low-pass filter on the measured force, below `1/(2T)`.
+    pub force_filter: f64,
+    /// The time (s) over which `impadm_mass_retarget` / `impadm_arm_retarget` move the desired
+    /// impedance (0: at the next sample); default 0.1. Not a guard: it does not turn the layer on.
+    pub retarget_time: f64,
+}
+
+/// What tripped the safety layer's fallback.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum impadm_fault_kind {
+    /// No fault latched.
+    IMPADM_FAULT_NONE = 0,
+    /// A non-finite position or velocity (`x`, `v`; `q`, `qdot`).
+    IMPADM_FAULT_KINEMATICS = 1,
+    /// A non-finite force component.
+    IMPADM_FAULT_FORCE = 2,
+    /// A non-finite reference component.
+    IMPADM_FAULT_REFERENCE = 3,
+    /// The force was older than `stale_after` (its age is in `impadm_safety_fault.age`).
+    IMPADM_FAULT_STALE = 4,
+    /// The controller could not compute a command (the arm's set-point unreachable or singular).
+    IMPADM_FAULT_CONTROL = 5,
+    /// The controller's command was not finite.
+    IMPADM_FAULT_COMMAND = 6,
+}
+
+/// The safety layer's latched fault (`impadm_controller_fault`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct impadm_safety_fault {
+    /// 1 while a fault is latched (the fallback commands), else 0 (and the rest is 0).
+    pub active: i32,
+    /// What tripped it.
+    pub kind: impadm_fault_kind,
+    /// The sample time `t` at which it tripped (s).
+    pub time: f64,
+    /// For `IMPADM_FAULT_STALE`: the force's age `t − force_time` (s; NaN for a NaN stamp);
+    /// else 0.
+    pub age: f64,
+}
+
+/// How often each guard acted since the handle was created, reset or given new guards.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct impadm_guard_activity {
+    /// Samples whose effort was saturated.
+    pub saturated: u64,
+    /// Samples whose set-point was rate-limited.
+    pub rate_limited: u64,
+    /// Faults latched.
+    pub faults: u64,
+    /// Samples commanded by the fallback.
+    pub fallback: u64,
+    /// Faults that cleared (by `recover_after` or `impadm_controller_clear_fault`).
+    pub recoveries: u64,
+}
