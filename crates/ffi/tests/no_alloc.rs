@@ -86,6 +86,119 @@ fn updates_through_the_c_abi_do_not_allocate_for_any_controller_or_policy() {
     }
 }
 
+/// Every guard on, for the scenarios' `[safety]` table (the tests below and `no_syscalls`).
+pub const ALL_GUARDS: &str = "[safety]\neffort_limit = 30.0\nsetpoint_velocity_limit = 0.3\n\
+    setpoint_acceleration_limit = 20.0\nduty_step_limit = 0.25\nstale_after = 0.005\n\
+    recover_after = 0.05\nforce_filter = 100.0\nretarget_time = 0.1\n";
+
+#[test]
+fn a_guarded_handle_does_not_allocate_through_a_fault_a_recovery_and_a_retarget() {
+    use impadm_ffi::*;
+    for plant in ["mass", "arm"] {
+        for (label, controller) in controllers(plant) {
+            let mut text = scenario(plant, &controller, SAMPLES as f64 * 1e-3);
+            text.push_str(ALL_GUARDS);
+            let run = impadm_scenario::load_str(&text, &[])
+                .unwrap()
+                .runs
+                .remove(0);
+            let h = handle(&text);
+            // Sample 5000: a NaN force; 12 000: a NaN position (each a fault, each recovers
+            // after 50 ms of good inputs); 8000: a retarget of the desired stiffness (ramped).
+            let glitch = |k: usize| k == 5000 || k == 12_000;
+            let mut faults = 0;
+            let mut queried = impadm_safety_fault {
+                active: 0,
+                kind: impadm_fault_kind::IMPADM_FAULT_NONE,
+                time: 0.0,
+                age: 0.0,
+            };
+            let mut act = impadm_guard_activity::default();
+            let mut hook = |k: usize| {
+                // SAFETY (all): the live handle made above, valid pointers.
+                unsafe {
+                    if k == 8000 {
+                        let st = match plant {
+                            "mass" => impadm_mass_retarget(h, 0.8, 20.0, 150.0),
+                            _ => {
+                                let n = [1.0, 30.0, 150.0];
+                                impadm_arm_retarget(h, n.as_ptr(), n.as_ptr())
+                            }
+                        };
+                        assert_eq!(st, IMPADM_OK);
+                    }
+                    assert_eq!(impadm_controller_fault(h, &mut queried), IMPADM_OK);
+                    assert_eq!(impadm_controller_guard_activity(h, &mut act), IMPADM_OK);
+                }
+                faults += usize::from(queried.active == 1);
+            };
+            let (seen, info) = match &run.setup {
+                Setup::Mass(s) => {
+                    let plant = s.plant();
+                    let mut seen = Seen::default();
+                    let info = allocation_counter::measure(|| {
+                        seen = common::mass_loop_with(
+                            h,
+                            s,
+                            &plant,
+                            SAMPLES,
+                            |f| f(),
+                            |k, g| {
+                                hook(k);
+                                if k == 5000 {
+                                    g[2] = f64::NAN;
+                                } else if glitch(k) {
+                                    g[0] = f64::NAN;
+                                }
+                            },
+                            |_| {},
+                        );
+                    });
+                    (seen, info)
+                }
+                Setup::Arm(s) => {
+                    let plant = s.plant();
+                    let mut seen = Seen::default();
+                    let info = allocation_counter::measure(|| {
+                        seen = common::arm_loop_with(
+                            h,
+                            s,
+                            &plant,
+                            SAMPLES,
+                            |f| f(),
+                            |k, g| {
+                                hook(k);
+                                if k == 5000 {
+                                    g[4] = f64::NAN;
+                                } else if glitch(k) {
+                                    g[0] = f64::NAN;
+                                }
+                            },
+                            |_| {},
+                        );
+                    });
+                    (seen, info)
+                }
+            };
+            let a = {
+                let mut a = impadm_guard_activity::default();
+                // SAFETY: the live handle made above.
+                unsafe { impadm_controller_guard_activity(h, &mut a) };
+                a
+            };
+            // SAFETY: the live handle made above, freed once.
+            unsafe { impadm_controller_free(h) };
+            assert_eq!(info.count_total, 0, "{label}: {info:?}");
+            assert!(seen.final_position.is_finite(), "{label}: {seen:?}");
+            assert_eq!((a.faults, a.recoveries), (2, 2), "{label}: {a:?}");
+            // Latched for the 50 ms of recovery after each glitch (queried before each update).
+            assert!((100..=104).contains(&faults), "{label}: {faults} {a:?}");
+            assert!(a.saturated + a.rate_limited > 0, "{label}: {a:?}");
+            eprintln!("{label}: no allocation in {SAMPLES} guarded updates; {a:?}; {seen:?}");
+        }
+    }
+}
+
 #[test]
 fn a_core_run_of_every_controller_allocates_only_the_delay_line() {
     for plant in ["mass", "arm"] {

@@ -1,5 +1,6 @@
 //! The real-time contract's "no system call": `tests/c/no_syscalls.c` creates a handle for every
-//! controller and policy of both plants, enters seccomp's strict mode (any system call but read,
+//! controller and policy of both plants (each also with every safety guard on, through a fault,
+//! a recovery and a retarget), enters seccomp's strict mode (any system call but read,
 //! write, _exit and sigreturn kills the process) and runs 20 000 updates on each. A lock that
 //! waits (futex), an allocation that maps memory (mmap, brk), a file, a non-vDSO clock or a
 //! sleep inside `update` would kill it. An uncontended lock makes no system call, so locks are
@@ -11,6 +12,11 @@ mod common;
 use std::os::unix::process::ExitStatusExt;
 use std::path::PathBuf;
 use std::process::Command;
+
+/// Every guard on (as `no_alloc.rs`).
+const ALL_GUARDS: &str = "[safety]\neffort_limit = 30.0\nsetpoint_velocity_limit = 0.3\n\
+    setpoint_acceleration_limit = 20.0\nduty_step_limit = 0.25\nstale_after = 0.005\n\
+    recover_after = 0.05\nforce_filter = 100.0\nretarget_time = 0.1\n";
 
 #[test]
 fn updates_make_no_system_call_under_seccomp_strict_mode() {
@@ -46,6 +52,11 @@ fn updates_make_no_system_call_under_seccomp_strict_mode() {
             let f = tmp.path().join(format!("{plant}{i}.toml"));
             std::fs::write(&f, common::scenario(plant, &controller, 20.0)).unwrap();
             files.push(f);
+            let g = tmp.path().join(format!("{plant}{i}_guarded.toml"));
+            let mut text = common::scenario(plant, &controller, 20.0);
+            text.push_str(ALL_GUARDS);
+            std::fs::write(&g, text).unwrap();
+            files.push(g);
         }
     }
     let out = Command::new(&bin)
@@ -92,6 +103,7 @@ fn the_update_path_holds_no_lock_or_thread_local() {
         "crates/core/src/estimate",
         "crates/core/src/mass",
         "crates/core/src/arm",
+        "crates/core/src/safety",
         "crates/ffi/src",
     ];
     let files = [

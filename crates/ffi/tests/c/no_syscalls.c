@@ -3,7 +3,10 @@
  * write, _exit and sigreturn kills the process with SIGKILL (an allocation's mmap/brk, a
  * contended lock's futex, a file, a clock that is not the vDSO, a sleep). Then it runs
  * SAMPLES updates on every handle, with inputs that cross several switching periods, then resets
- * it, and reports
+ * it, and reports. A handle with safety guards on (a scenario's [safety]) is updated through the
+ * stamped calls, retargeted at a quarter of the run and given a NaN force at the half (a fault
+ * that recovers by itself, with recover_after), and its fault is queried at every sample; it
+ * must report one fault and one recovery. It
  * with write(2) and exits with the raw exit system call.
  *
  * Usage: no_syscalls SAMPLES SCENARIO_FILE...   (tests/no_syscalls.rs builds and runs it)
@@ -51,6 +54,7 @@ int main(int argc, char **argv) {
     const long samples = strtol(argv[1], NULL, 10);
     impadm_controller *h[MAX_HANDLES];
     impadm_plant plant[MAX_HANDLES];
+    int guarded[MAX_HANDLES];
     int n = 0;
     for (int i = 2; i < argc && n < MAX_HANDLES; ++i, ++n) {
         char *text = slurp(argv[i]);
@@ -62,6 +66,9 @@ int main(int argc, char **argv) {
         }
         free(text);
         impadm_controller_plant(h[n], &plant[n]);
+        impadm_safety_params sp;
+        impadm_controller_safety(h[n], &sp);
+        guarded[n] = sp.effort_limit > 0.0 && sp.recover_after > 0.0;
     }
     fflush(stdout);
     fflush(stderr);
@@ -80,11 +87,27 @@ int main(int argc, char **argv) {
             const double t = (double)k * 1e-3;
             const double s = sin(6.0 * t), c = cos(6.0 * t);
             impadm_status st;
+            const int glitch = guarded[j] && k == samples / 2;
+            if (guarded[j] && k == samples / 4) {
+                const double nt[3] = {1.0, 30.0, 150.0};
+                st = plant[j] == IMPADM_PLANT_MASS ? impadm_mass_retarget(h[j], 0.8, 20.0, 150.0)
+                                                   : impadm_arm_retarget(h[j], nt, nt);
+                if (st != IMPADM_OK) quit(1);
+            }
             if (plant[j] == IMPADM_PLANT_MASS) {
                 impadm_mass_command cmd;
                 const double x = 0.01 * s;
-                st = impadm_mass_update(h[j], t, x, 0.06 * c, -1300.0 * x, NULL, &cmd);
+                const double f = glitch ? NAN : -1300.0 * x;
+                st = guarded[j] ? impadm_mass_update_stamped(h[j], t, x, 0.06 * c, f, t, NULL, &cmd)
+                                : impadm_mass_update(h[j], t, x, 0.06 * c, f, NULL, &cmd);
                 acc += cmd.effort + cmd.setpoint;
+            } else if (guarded[j]) {
+                const double q[2] = {1.5707963267948966 + 0.01 * s, -2.0943951023931957 + 0.01 * c};
+                const double qd[2] = {0.06 * c, -0.06 * s};
+                const double f[2] = {glitch ? NAN : -5.0 - 5.0 * s, 5.0 + 5.0 * s};
+                impadm_arm_command cmd;
+                st = impadm_arm_update_stamped(h[j], t, q, qd, f, t, NULL, &cmd);
+                acc += cmd.effort[0] + cmd.setpoint[1];
             } else {
                 /* Near the nominal configuration (90°, −120°), pressing on the wall. */
                 const double q[2] = {1.5707963267948966 + 0.01 * s, -2.0943951023931957 + 0.01 * c};
@@ -99,6 +122,22 @@ int main(int argc, char **argv) {
             acc += duty;
             if (st != IMPADM_OK) {
                 say("an update failed\n");
+                quit(1);
+            }
+            if (guarded[j]) {
+                impadm_safety_fault fault;
+                if (impadm_controller_fault(h[j], &fault) != IMPADM_OK) quit(1);
+                if (glitch && !(fault.active && fault.kind == IMPADM_FAULT_FORCE)) {
+                    say("the NaN force did not latch a force fault\n");
+                    quit(1);
+                }
+            }
+        }
+        if (guarded[j]) {
+            impadm_guard_activity a;
+            impadm_controller_guard_activity(h[j], &a);
+            if (a.faults != 1 || a.recoveries != 1) {
+                say("a guarded handle did not report one fault and one recovery\n");
                 quit(1);
             }
         }

@@ -172,7 +172,21 @@ pub fn mass_loop(
     setup: &MassSetup,
     plant: &impadm::mass::MassPlant,
     samples: usize,
+    time: impl FnMut(&mut dyn FnMut()),
+) -> Seen {
+    mass_loop_with(h, setup, plant, samples, time, |_, _| {}, |_| {})
+}
+
+/// As [`mass_loop`], with `corrupt(k, [x, v, force])` changing what sample `k`'s update is
+/// given (the plant is not changed) and `each` seeing every command.
+pub fn mass_loop_with(
+    h: *mut impadm_controller,
+    setup: &MassSetup,
+    plant: &impadm::mass::MassPlant,
+    samples: usize,
     mut time: impl FnMut(&mut dyn FnMut()),
+    mut corrupt: impl FnMut(usize, &mut [f64; 3]),
+    mut each: impl FnMut(&impadm_mass_command),
 ) -> Seen {
     let timing = setup.sim.timing;
     let (dt, step) = (timing.sample_period, timing.plant_step());
@@ -182,7 +196,9 @@ pub fn mass_loop(
     for k in 0..samples {
         let t = k as f64 * dt;
         let kin = plant.kinematics(&x);
-        let force = plant.contact_force(t, &x);
+        let mut given = [kin.x, kin.v, plant.contact_force(t, &x)];
+        corrupt(k, &mut given);
+        let [gx, gv, force] = given;
         let mut c = impadm_mass_command {
             kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
             effort: 0.0,
@@ -193,10 +209,10 @@ pub fn mass_loop(
         let mut status = IMPADM_OK;
         time(&mut || {
             // SAFETY: a live handle, NULL reference, a valid out pointer.
-            status =
-                unsafe { impadm_mass_update(h, t, kin.x, kin.v, force, std::ptr::null(), &mut c) };
+            status = unsafe { impadm_mass_update(h, t, gx, gv, force, std::ptr::null(), &mut c) };
         });
         assert_eq!(status, IMPADM_OK, "sample {k}");
+        each(&c);
         seen.record(h, &mut last);
         let u = match c.kind {
             impadm_command_kind::IMPADM_COMMAND_EFFORT => Command::Effort(c.effort),
@@ -228,7 +244,21 @@ pub fn arm_loop(
     setup: &ArmSetup,
     plant: &impadm::arm::ArmPlant,
     samples: usize,
+    time: impl FnMut(&mut dyn FnMut()),
+) -> Seen {
+    arm_loop_with(h, setup, plant, samples, time, |_, _| {}, |_| {})
+}
+
+/// As [`arm_loop`], with `corrupt(k, [q0, q1, q̇0, q̇1, F_x, F_y])` changing what sample `k`'s
+/// update is given and `each` seeing every command.
+pub fn arm_loop_with(
+    h: *mut impadm_controller,
+    setup: &ArmSetup,
+    plant: &impadm::arm::ArmPlant,
+    samples: usize,
     mut time: impl FnMut(&mut dyn FnMut()),
+    mut corrupt: impl FnMut(usize, &mut [f64; 6]),
+    mut each: impl FnMut(&impadm_arm_command),
 ) -> Seen {
     let timing = setup.sim.timing;
     let (dt, step) = (timing.sample_period, timing.plant_step());
@@ -239,10 +269,12 @@ pub fn arm_loop(
         let t = k as f64 * dt;
         let kin = plant.kinematics(&x);
         let f = plant.contact_force(t, &x);
+        let mut given = [kin.q[0], kin.q[1], kin.q_dot[0], kin.q_dot[1], f[0], f[1]];
+        corrupt(k, &mut given);
         let (q, qd, force) = (
-            [kin.q[0], kin.q[1]],
-            [kin.q_dot[0], kin.q_dot[1]],
-            [f[0], f[1]],
+            [given[0], given[1]],
+            [given[2], given[3]],
+            [given[4], given[5]],
         );
         let mut c = impadm_arm_command {
             kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
@@ -267,6 +299,7 @@ pub fn arm_loop(
             };
         });
         assert_eq!(status, IMPADM_OK, "sample {k}");
+        each(&c);
         seen.record(h, &mut last);
         let u = match c.kind {
             impadm_command_kind::IMPADM_COMMAND_EFFORT => Command::Effort(Vector2::from(c.effort)),
