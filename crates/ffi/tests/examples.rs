@@ -228,3 +228,79 @@ fn the_cpp_hardware_interface_settles_and_matches_the_rust_controller() {
     // The policy changed the duty along the run (it is not a fixed n).
     assert!(setpoints > 0 && setpoints < 2000, "{setpoints}");
 }
+
+/// The number after `key` in `line` (`key` ends before the number).
+fn number_after(line: &str, key: &str) -> f64 {
+    let rest = &line[line.find(key).unwrap_or_else(|| panic!("{key} in {line}")) + key.len()..];
+    rest.split(|c: char| c.is_whitespace() || c == ',' || c == ')')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap_or_else(|e| panic!("{key} in {line}: {e}"))
+}
+
+#[test]
+fn the_c_safety_example_reports_its_faults_and_recoveries_and_settles_retargeted() {
+    let dir = crate_dir();
+    let lib = common::library_dir();
+    let exe = tempfile::tempdir().unwrap();
+    let bin = exe.path().join("safety");
+    run(Process::new("cc")
+        .args([
+            "-std=c11",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+        ])
+        .arg(format!("-I{}", dir.join("include").display()))
+        .arg(dir.join("examples/c/safety.c"))
+        .arg(lib.join("libimpadm_ffi.a"))
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(&bin));
+    let out = run(&mut Process::new(&bin));
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 7, "{out}");
+    assert_eq!(
+        lines[0],
+        "effort_limit -1: IMPADM_ERROR_INVALID_PARAMETER (safety.effort_limit = -1: must be a \
+         finite number > 0)"
+    );
+    // The NaN force at sample 500: a force fault at its time, a finite fallback.
+    assert!(
+        lines[1].starts_with("sample 500: fault force at t = 0.500 s (age 0.0000 s)"),
+        "{out}"
+    );
+    assert!(lines[1].ends_with("(finite 1)"), "{out}");
+    let effort = number_after(lines[1], "fallback effort ");
+    assert!(effort.abs() < 45.0, "{out}");
+    // Cleared by recover_after: 50 ms of good samples after the glitch (51 or 52, rounding).
+    let rec = |l: &str| -> i64 {
+        let k = l
+            .strip_prefix("sample ")
+            .unwrap()
+            .strip_suffix(": recovered")
+            .unwrap();
+        k.parse().unwrap()
+    };
+    assert!((551..=552).contains(&rec(lines[2])), "{out}");
+    // The stale sample at 700: 20 ms old.
+    assert!(lines[3].starts_with("sample 700: fault stale at t = 0.700 s (age 0.0200 s)"));
+    assert!(lines[3].ends_with("(finite 1)"), "{out}");
+    assert!((751..=752).contains(&rec(lines[4])), "{out}");
+    // The counters: two faults, two recoveries, one fallback sample per latched sample, and the
+    // 45 N limit acting at the step (the law asks ~50 N at the start).
+    let act = lines[5];
+    assert!(act.starts_with("activity: "), "{out}");
+    assert_eq!(number_after(act, "faults ") as i64, 2, "{out}");
+    assert_eq!(number_after(act, "recoveries ") as i64, 2, "{out}");
+    let latched = (rec(lines[2]) - 500) + (rec(lines[4]) - 700);
+    assert_eq!(number_after(act, "fallback ") as i64, latched, "{out}");
+    assert!(number_after(act, "saturated ") > 0.0, "{out}");
+    // The retarget to K_d = 60 N/m took: the robot settles where 60 N/m says, not 100.
+    let x = number_after(lines[6], "final x = ");
+    let settled = 60.0 * 0.5 / (60.0 + 1300.0);
+    assert!((x - settled).abs() < 2.5e-3, "{out}");
+    assert!((x - SETTLED).abs() > 10e-3, "{out}");
+}
