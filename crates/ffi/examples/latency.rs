@@ -3,6 +3,9 @@
 //! stiffness and the command changing), every call timed on its own with `Instant` around it,
 //! then the median, p99, p99.9 and max. Also the memory size of each handle.
 //!
+//! Then the same for four controllers inside the safety layer with every guard on
+//! (`common::ALL_GUARDS`: the guarded update path, with the check, the filter and the limits).
+//!
 //! Run: `cargo run --release -p impadm-ffi --example latency [-- CALLS]` (default 1 000 000).
 //! The numbers include the timer's own cost (printed first: two `Instant::now()` in a row).
 #![allow(unsafe_code)] // calls the C ABI
@@ -48,39 +51,60 @@ fn main() {
         ns.push((b - a).as_nanos() as u32);
     }
     println!(
-        "{:<28} {:>7} {:>7} {:>7} {:>8} {:>9} {:>8}",
+        "{:<40} {:>7} {:>7} {:>7} {:>8} {:>9} {:>8}",
         "update latency (ns)", "median", "p99", "p99.9", "p99.99", "max", "mean"
     );
-    println!("{:<28} {}", "(timer only)", percentiles(ns));
+    println!("{:<40} {}", "(timer only)", percentiles(ns));
 
-    for plant in ["mass", "arm"] {
-        for (label, controller) in controllers(plant) {
-            let text = scenario(plant, &controller, calls as f64 * 1e-3);
-            let run = impadm_scenario::load_str(&text, &[])
-                .unwrap()
-                .runs
-                .remove(0);
-            let h = handle(&text);
-            let mut ns: Vec<u32> = Vec::with_capacity(calls);
-            let time = |f: &mut dyn FnMut()| {
-                let a = Instant::now();
-                f();
-                let b = Instant::now();
-                ns.push((b - a).as_nanos() as u32);
-            };
-            match &run.setup {
-                Setup::Mass(s) => mass_loop(h, s, &s.plant(), calls, time),
-                Setup::Arm(s) => arm_loop(h, s, &s.plant(), calls, time),
-            };
-            // SAFETY: the live handle made above, freed once.
-            unsafe { impadm_controller_free(h) };
-            println!("{label:<28} {}", percentiles(ns));
+    let guarded = [
+        "mass hybrid n=0.6",
+        "mass estimated + supervisor",
+        "arm hybrid n=0.6",
+        "arm estimated + supervisor",
+    ];
+    let runs = ["mass", "arm"]
+        .into_iter()
+        .flat_map(controllers)
+        .map(|(l, c)| (l, c, false));
+    let with_guards = ["mass", "arm"]
+        .into_iter()
+        .flat_map(controllers)
+        .filter(|(l, _)| guarded.contains(&l.as_str()))
+        .map(|(l, c)| (format!("{l} + all guards"), c, true));
+    for (label, controller, guards) in runs.chain(with_guards) {
+        let mut text = scenario(
+            label.split(' ').next().unwrap(),
+            &controller,
+            calls as f64 * 1e-3,
+        );
+        if guards {
+            text.push_str(common::ALL_GUARDS);
         }
+        let run = impadm_scenario::load_str(&text, &[])
+            .unwrap()
+            .runs
+            .remove(0);
+        let h = handle(&text);
+        let mut ns: Vec<u32> = Vec::with_capacity(calls);
+        let time = |f: &mut dyn FnMut()| {
+            let a = Instant::now();
+            f();
+            let b = Instant::now();
+            ns.push((b - a).as_nanos() as u32);
+        };
+        match &run.setup {
+            Setup::Mass(s) => mass_loop(h, s, &s.plant(), calls, time),
+            Setup::Arm(s) => arm_loop(h, s, &s.plant(), calls, time),
+        };
+        // SAFETY: the live handle made above, freed once.
+        unsafe { impadm_controller_free(h) };
+        println!("{label:<40} {}", percentiles(ns));
     }
 
     use impadm::arm::{ArmIo, ArmLaws, ArmPlant};
     use impadm::control::AnyController;
     use impadm::mass::{MassIo, MassLaws, MassPlant};
+    use impadm::safety::Guarded;
     use std::mem::size_of;
     println!("\n# memory (bytes, std::mem::size_of)");
     println!(
@@ -96,6 +120,12 @@ fn main() {
         "  arm controller AnyController<ArmLaws>: {}, its plant: {}",
         size_of::<AnyController<ArmLaws, ArmIo>>(),
         size_of::<ArmPlant>()
+    );
+    println!(
+        "  held inside the safety layer: Guarded<MassLaws, AnyController>: {}, \
+         Guarded<ArmLaws, AnyController>: {}",
+        size_of::<Guarded<MassLaws, MassIo, AnyController<MassLaws, MassIo>>>(),
+        size_of::<Guarded<ArmLaws, ArmIo, AnyController<ArmLaws, ArmIo>>>()
     );
     println!(
         "  on the heap besides: the supervised policy's box {} B; a map's points 16 B each \

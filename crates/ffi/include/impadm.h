@@ -27,15 +27,22 @@ typedef enum impadm_status {
   IMPADM_ERROR_INVALID_PARAMETER = 5,
   // The handle controls the other plant (a mass call on an arm handle or the reverse).
   IMPADM_ERROR_WRONG_PLANT = 6,
-  // A measurement, time or reference was NaN or infinite; the controller was not updated.
+  // A measurement, time or reference was NaN or infinite; the controller was not updated. With
+  // a safety guard on, only a non-finite time is this (a bad measurement is a fault instead).
   IMPADM_ERROR_NON_FINITE_INPUT = 7,
   // The arm's admittance set-point lies outside the workspace (inverse kinematics failed).
+  // With a safety guard on, an `IMPADM_FAULT_CONTROL` fault instead.
   IMPADM_ERROR_UNREACHABLE = 8,
   // The arm's set-point is at a singular Jacobian.
   IMPADM_ERROR_SINGULAR = 9,
   // A panic inside the library was caught at the boundary (a bug: please report it). The
   // handle involved, if any, should be freed.
   IMPADM_ERROR_PANIC = 10,
+  // With a safety guard on: neither the controller nor the safety layer's fallback gave a
+  // finite command (the arm exactly at a singular configuration, where the impedance law
+  // divides by zero). Nothing safe to send: `*out` is not written, the fault stays latched;
+  // stop the drive.
+  IMPADM_ERROR_NO_SAFE_COMMAND = 11,
 } impadm_status;
 
 // Which plant a handle controls.

@@ -4,7 +4,8 @@
 
 use crate::error::{
     Failure, IMPADM_ERROR_INVALID_PARAMETER, IMPADM_ERROR_INVALID_UTF8,
-    IMPADM_ERROR_NON_FINITE_INPUT, IMPADM_ERROR_WRONG_PLANT, copy_last_error, guard, impadm_status,
+    IMPADM_ERROR_NO_SAFE_COMMAND, IMPADM_ERROR_NON_FINITE_INPUT, IMPADM_ERROR_WRONG_PLANT,
+    copy_last_error, guard, impadm_status,
 };
 use crate::handle::{ArmController, Handle, MassController};
 use crate::{
@@ -220,6 +221,7 @@ pub extern "C" fn impadm_status_name(status: i32) -> *const c_char {
         8 => c"IMPADM_ERROR_UNREACHABLE",
         9 => c"IMPADM_ERROR_SINGULAR",
         10 => c"IMPADM_ERROR_PANIC",
+        11 => c"IMPADM_ERROR_NO_SAFE_COMMAND",
         _ => c"unknown status",
     };
     s.as_ptr()
@@ -647,7 +649,33 @@ unsafe fn mass_update(
             weight,
         },
     };
+    if c.safe.guards_on {
+        no_safe_command(
+            &[cmd.effort, cmd.setpoint, cmd.setpoint_rate, cmd.weight],
+            t,
+        )?;
+    }
     unsafe { write(out, cmd, "out") }
+}
+
+/// With a guard on, a command that is not finite (the fallback's too) is not sent.
+#[inline]
+fn no_safe_command(values: &[f64], t: f64) -> Result<(), Failure> {
+    if values.iter().all(|v| v.is_finite()) {
+        return Ok(());
+    }
+    Err(no_safe_command_failure(t))
+}
+
+#[cold]
+fn no_safe_command_failure(t: f64) -> Failure {
+    Failure::new(
+        IMPADM_ERROR_NO_SAFE_COMMAND,
+        format!(
+            "at t = {t} s neither the controller nor the safety layer's fallback gave a finite \
+             command (a singular configuration?); nothing was written: stop the drive"
+        ),
+    )
 }
 
 /// One arm sample: time `t` (s), joint angles `q[2]` (rad), joint rates `qdot[2]` (rad/s), the
@@ -796,6 +824,10 @@ unsafe fn arm_update(
             weight,
         },
     };
+    if c.safe.guards_on {
+        let (e, sp, r) = (cmd.effort, cmd.setpoint, cmd.setpoint_rate);
+        no_safe_command(&[e[0], e[1], sp[0], sp[1], r[0], r[1], cmd.weight], t)?;
+    }
     unsafe { write(out, cmd, "out") }
 }
 

@@ -86,26 +86,22 @@ fn updates_through_the_c_abi_do_not_allocate_for_any_controller_or_policy() {
     }
 }
 
-/// Every guard on, for the scenarios' `[safety]` table (the tests below and `no_syscalls`).
-pub const ALL_GUARDS: &str = "[safety]\neffort_limit = 30.0\nsetpoint_velocity_limit = 0.3\n\
-    setpoint_acceleration_limit = 20.0\nduty_step_limit = 0.25\nstale_after = 0.005\n\
-    recover_after = 0.05\nforce_filter = 100.0\nretarget_time = 0.1\n";
-
 #[test]
 fn a_guarded_handle_does_not_allocate_through_a_fault_a_recovery_and_a_retarget() {
     use impadm_ffi::*;
     for plant in ["mass", "arm"] {
         for (label, controller) in controllers(plant) {
             let mut text = scenario(plant, &controller, SAMPLES as f64 * 1e-3);
-            text.push_str(ALL_GUARDS);
+            text.push_str(common::ALL_GUARDS);
             let run = impadm_scenario::load_str(&text, &[])
                 .unwrap()
                 .runs
                 .remove(0);
             let h = handle(&text);
             // Sample 5000: a NaN force; 12 000: a NaN position (each a fault, each recovers
-            // after 50 ms of good inputs); 8000: a retarget of the desired stiffness (ramped).
-            let glitch = |k: usize| k == 5000 || k == 12_000;
+            // after 50 ms of good inputs); 8000: a retarget of the desired stiffness (ramped);
+            // 16 000: a NaN position again, cleared by impadm_controller_clear_fault at 16 001.
+            let glitch = |k: usize| k == 5000 || k == 12_000 || k == 16_000;
             let mut faults = 0;
             let mut queried = impadm_safety_fault {
                 active: 0,
@@ -126,6 +122,11 @@ fn a_guarded_handle_does_not_allocate_through_a_fault_a_recovery_and_a_retarget(
                             }
                         };
                         assert_eq!(st, IMPADM_OK);
+                    }
+                    if k == 16_001 {
+                        assert_eq!(impadm_controller_fault(h, &mut queried), IMPADM_OK);
+                        assert_eq!(queried.kind, impadm_fault_kind::IMPADM_FAULT_KINEMATICS);
+                        assert_eq!(impadm_controller_clear_fault(h), IMPADM_OK);
                     }
                     assert_eq!(impadm_controller_fault(h, &mut queried), IMPADM_OK);
                     assert_eq!(impadm_controller_guard_activity(h, &mut act), IMPADM_OK);
@@ -190,7 +191,7 @@ fn a_guarded_handle_does_not_allocate_through_a_fault_a_recovery_and_a_retarget(
             unsafe { impadm_controller_free(h) };
             assert_eq!(info.count_total, 0, "{label}: {info:?}");
             assert!(seen.final_position.is_finite(), "{label}: {seen:?}");
-            assert_eq!((a.faults, a.recoveries), (2, 2), "{label}: {a:?}");
+            assert_eq!((a.faults, a.recoveries), (3, 3), "{label}: {a:?}");
             // Latched for the 50 ms of recovery after each glitch (queried before each update).
             assert!((100..=104).contains(&faults), "{label}: {faults} {a:?}");
             assert!(a.saturated + a.rate_limited > 0, "{label}: {a:?}");

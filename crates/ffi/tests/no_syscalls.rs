@@ -13,11 +13,6 @@ use std::os::unix::process::ExitStatusExt;
 use std::path::PathBuf;
 use std::process::Command;
 
-/// Every guard on (as `no_alloc.rs`).
-const ALL_GUARDS: &str = "[safety]\neffort_limit = 30.0\nsetpoint_velocity_limit = 0.3\n\
-    setpoint_acceleration_limit = 20.0\nduty_step_limit = 0.25\nstale_after = 0.005\n\
-    recover_after = 0.05\nforce_filter = 100.0\nretarget_time = 0.1\n";
-
 #[test]
 fn updates_make_no_system_call_under_seccomp_strict_mode() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -54,7 +49,7 @@ fn updates_make_no_system_call_under_seccomp_strict_mode() {
             files.push(f);
             let g = tmp.path().join(format!("{plant}{i}_guarded.toml"));
             let mut text = common::scenario(plant, &controller, 20.0);
-            text.push_str(ALL_GUARDS);
+            text.push_str(common::ALL_GUARDS);
             std::fs::write(&g, text).unwrap();
             files.push(g);
         }

@@ -719,3 +719,152 @@ fn a_scenario_safety_table_configures_the_handle() {
     assert_eq!(activity(h), impadm_guard_activity::default());
     free(h);
 }
+
+#[test]
+fn a_control_error_of_the_arm_is_a_control_fault_with_guards_on() {
+    // As tests/api.rs: the stretched arm's set-point is singular. Unguarded: the error, and the
+    // same with guards off during a retarget's ramp; guarded: a control fault.
+    let text = scenario("arm", "kind = \"admittance\"", 1.0);
+    let (plain, guarded, ramping) = (handle(&text), handle(&text), handle(&text));
+    let p = impadm_safety_params {
+        effort_limit: 1e6,
+        ..off()
+    };
+    assert_eq!(set_safety(guarded, &p), IMPADM_OK);
+    let good3 = [1.0, 30.0, 150.0];
+    let stretched = [1.0, 0.0];
+    let two = [0.0, 0.0];
+    let mut a = impadm_arm_command {
+        kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
+        effort: [f64::NAN; 2],
+        setpoint: [f64::NAN; 2],
+        setpoint_rate: [f64::NAN; 2],
+        weight: f64::NAN,
+    };
+    // SAFETY (all): live handles, arrays of two or three, a valid out pointer.
+    unsafe {
+        assert_eq!(
+            impadm_arm_retarget(ramping, good3.as_ptr(), good3.as_ptr()),
+            IMPADM_OK
+        );
+        let up = |h, a: &mut impadm_arm_command| {
+            impadm_arm_update(
+                h,
+                0.0,
+                stretched.as_ptr(),
+                two.as_ptr(),
+                two.as_ptr(),
+                null(),
+                a,
+            )
+        };
+        assert_eq!(up(plain, &mut a), IMPADM_ERROR_SINGULAR);
+        assert_eq!(
+            up(ramping, &mut a),
+            IMPADM_ERROR_SINGULAR,
+            "{}",
+            last_error()
+        );
+        assert!(last_error().contains("singular"), "{}", last_error());
+        assert_eq!(fault(ramping).active, 0);
+        // At exactly the stretched arm the fallback (the impedance law, which solves with the
+        // Jacobian) is not finite either: nothing safe to send, and nothing is written.
+        assert_eq!(
+            up(guarded, &mut a),
+            IMPADM_ERROR_NO_SAFE_COMMAND,
+            "{}",
+            last_error()
+        );
+        assert!(a.effort.iter().all(|e| e.is_nan()), "{a:?}");
+        assert!(last_error().contains("stop the drive"), "{}", last_error());
+    }
+    let f = fault(guarded);
+    assert_eq!(
+        (f.active, f.kind, f.time),
+        (1, impadm_fault_kind::IMPADM_FAULT_CONTROL, 0.0)
+    );
+    for h in [plain, guarded, ramping] {
+        free(h);
+    }
+}
+
+#[test]
+fn an_unreachable_setpoint_is_a_control_fault_with_a_finite_fallback() {
+    // Pure admittance with the command 5 m along the normal, beyond the arm's reach: the
+    // admittance set-point leaves the workspace after a while. Unguarded: IMPADM_ERROR_UNREACHABLE
+    // at that sample; guarded: IMPADM_OK there, a control fault at that time, and the fallback's
+    // (the impedance law's) finite, saturated effort.
+    let text = scenario("arm", "kind = \"admittance\"", 10.0);
+    let (plain, guarded) = (handle(&text), handle(&text));
+    let p = impadm_safety_params {
+        effort_limit: 50.0,
+        ..off()
+    };
+    assert_eq!(set_safety(guarded, &p), IMPADM_OK);
+    let q = [
+        std::f64::consts::FRAC_PI_2,
+        -2.0 * std::f64::consts::FRAC_PI_3,
+    ];
+    let zero = [0.0; 2];
+    let far = impadm_ref1 {
+        pos: 5.0,
+        vel: 0.0,
+        acc: 0.0,
+    };
+    let mut a = impadm_arm_command {
+        kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
+        effort: [f64::NAN; 2],
+        setpoint: [f64::NAN; 2],
+        setpoint_rate: [f64::NAN; 2],
+        weight: f64::NAN,
+    };
+    let mut failed_at = None;
+    for k in 0..10_000 {
+        let t = k as f64 * T;
+        // SAFETY (both): live handles, arrays of two, valid pointers.
+        let s = unsafe {
+            impadm_arm_update(
+                plain,
+                t,
+                q.as_ptr(),
+                zero.as_ptr(),
+                zero.as_ptr(),
+                &far,
+                &mut a,
+            )
+        };
+        let g = unsafe {
+            impadm_arm_update(
+                guarded,
+                t,
+                q.as_ptr(),
+                zero.as_ptr(),
+                zero.as_ptr(),
+                &far,
+                &mut a,
+            )
+        };
+        assert_eq!(g, IMPADM_OK, "sample {k}: {}", last_error());
+        if s != IMPADM_OK {
+            assert_eq!(s, IMPADM_ERROR_UNREACHABLE, "sample {k}");
+            failed_at = Some((k, t));
+            // The guarded handle's command of this sample: the fallback's effort.
+            assert_eq!(a.kind, impadm_command_kind::IMPADM_COMMAND_EFFORT);
+            assert!(
+                a.effort.iter().all(|e| e.is_finite() && e.abs() <= 50.0),
+                "{a:?}"
+            );
+            break;
+        }
+        assert_eq!(fault(guarded).active, 0, "sample {k}");
+    }
+    let (k, t) = failed_at.expect("the set-point never left the workspace");
+    let f = fault(guarded);
+    assert_eq!(
+        (f.active, f.kind, f.time),
+        (1, impadm_fault_kind::IMPADM_FAULT_CONTROL, t)
+    );
+    eprintln!("unreachable at sample {k}");
+    free(plain);
+    free(guarded);
+}

@@ -83,6 +83,12 @@ pub fn scenario(plant: &str, controller: &str, seconds: f64) -> String {
     )
 }
 
+/// A `[safety]` table with every guard on (for a scenario text): limits that act in the
+/// scenarios of [`scenario`], a stale check and a recovery after 50 ms.
+pub const ALL_GUARDS: &str = "[safety]\neffort_limit = 30.0\nsetpoint_velocity_limit = 0.3\n\
+    setpoint_acceleration_limit = 20.0\nduty_step_limit = 0.25\nstale_after = 0.005\n\
+    recover_after = 0.05\nforce_filter = 100.0\nretarget_time = 0.1\n";
+
 /// The folder holding `libimpadm_ffi.a` / `.so` of this build: this test runs from
 /// `<target>/<profile>/deps/`, where `cargo test` also leaves the libraries it built for it
 /// (first choice); `<target>/<profile>/` holds those of the last `cargo build`, maybe older.
