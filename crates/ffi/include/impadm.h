@@ -289,7 +289,8 @@ enum impadm_status impadm_mass_admittance_new(const struct impadm_mass_params *p
 // `h` is NULL or a live handle, freed once.
 void impadm_controller_free(struct impadm_controller *h);
 
-// Returns the controller to its state before the first update (the policy's estimates too).
+// Returns the controller to its state before the first update (the policy's estimates too; the
+// safety layer's fault, filter, limiter and counters; a retarget in progress completes at once).
 //
 // # Safety
 // `h` is a live handle.

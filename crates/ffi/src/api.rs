@@ -406,7 +406,8 @@ pub unsafe extern "C" fn impadm_controller_free(h: *mut impadm_controller) {
     let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || drop(boxed)));
 }
 
-/// Returns the controller to its state before the first update (the policy's estimates too).
+/// Returns the controller to its state before the first update (the policy's estimates too; the
+/// safety layer's fault, filter, limiter and counters; a retarget in progress completes at once).
 ///
 /// # Safety
 /// `h` is a live handle.
