@@ -83,6 +83,12 @@ pub fn scenario(plant: &str, controller: &str, seconds: f64) -> String {
     )
 }
 
+/// A `[safety]` table with every guard on (for a scenario text): limits that act in the
+/// scenarios of [`scenario`], a stale check and a recovery after 50 ms.
+pub const ALL_GUARDS: &str = "[safety]\neffort_limit = 30.0\nsetpoint_velocity_limit = 0.3\n\
+    setpoint_acceleration_limit = 20.0\nduty_step_limit = 0.25\nstale_after = 0.005\n\
+    recover_after = 0.05\nforce_filter = 100.0\nretarget_time = 0.1\n";
+
 /// The folder holding `libimpadm_ffi.a` / `.so` of this build: this test runs from
 /// `<target>/<profile>/deps/`, where `cargo test` also leaves the libraries it built for it
 /// (first choice); `<target>/<profile>/` holds those of the last `cargo build`, maybe older.
@@ -172,7 +178,21 @@ pub fn mass_loop(
     setup: &MassSetup,
     plant: &impadm::mass::MassPlant,
     samples: usize,
+    time: impl FnMut(&mut dyn FnMut()),
+) -> Seen {
+    mass_loop_with(h, setup, plant, samples, time, |_, _| {}, |_| {})
+}
+
+/// As [`mass_loop`], with `corrupt(k, [x, v, force])` changing what sample `k`'s update is
+/// given (the plant is not changed) and `each` seeing every command.
+pub fn mass_loop_with(
+    h: *mut impadm_controller,
+    setup: &MassSetup,
+    plant: &impadm::mass::MassPlant,
+    samples: usize,
     mut time: impl FnMut(&mut dyn FnMut()),
+    mut corrupt: impl FnMut(usize, &mut [f64; 3]),
+    mut each: impl FnMut(&impadm_mass_command),
 ) -> Seen {
     let timing = setup.sim.timing;
     let (dt, step) = (timing.sample_period, timing.plant_step());
@@ -182,7 +202,9 @@ pub fn mass_loop(
     for k in 0..samples {
         let t = k as f64 * dt;
         let kin = plant.kinematics(&x);
-        let force = plant.contact_force(t, &x);
+        let mut given = [kin.x, kin.v, plant.contact_force(t, &x)];
+        corrupt(k, &mut given);
+        let [gx, gv, force] = given;
         let mut c = impadm_mass_command {
             kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
             effort: 0.0,
@@ -193,10 +215,10 @@ pub fn mass_loop(
         let mut status = IMPADM_OK;
         time(&mut || {
             // SAFETY: a live handle, NULL reference, a valid out pointer.
-            status =
-                unsafe { impadm_mass_update(h, t, kin.x, kin.v, force, std::ptr::null(), &mut c) };
+            status = unsafe { impadm_mass_update(h, t, gx, gv, force, std::ptr::null(), &mut c) };
         });
         assert_eq!(status, IMPADM_OK, "sample {k}");
+        each(&c);
         seen.record(h, &mut last);
         let u = match c.kind {
             impadm_command_kind::IMPADM_COMMAND_EFFORT => Command::Effort(c.effort),
@@ -228,7 +250,21 @@ pub fn arm_loop(
     setup: &ArmSetup,
     plant: &impadm::arm::ArmPlant,
     samples: usize,
+    time: impl FnMut(&mut dyn FnMut()),
+) -> Seen {
+    arm_loop_with(h, setup, plant, samples, time, |_, _| {}, |_| {})
+}
+
+/// As [`arm_loop`], with `corrupt(k, [q0, q1, q̇0, q̇1, F_x, F_y])` changing what sample `k`'s
+/// update is given and `each` seeing every command.
+pub fn arm_loop_with(
+    h: *mut impadm_controller,
+    setup: &ArmSetup,
+    plant: &impadm::arm::ArmPlant,
+    samples: usize,
     mut time: impl FnMut(&mut dyn FnMut()),
+    mut corrupt: impl FnMut(usize, &mut [f64; 6]),
+    mut each: impl FnMut(&impadm_arm_command),
 ) -> Seen {
     let timing = setup.sim.timing;
     let (dt, step) = (timing.sample_period, timing.plant_step());
@@ -239,10 +275,12 @@ pub fn arm_loop(
         let t = k as f64 * dt;
         let kin = plant.kinematics(&x);
         let f = plant.contact_force(t, &x);
+        let mut given = [kin.q[0], kin.q[1], kin.q_dot[0], kin.q_dot[1], f[0], f[1]];
+        corrupt(k, &mut given);
         let (q, qd, force) = (
-            [kin.q[0], kin.q[1]],
-            [kin.q_dot[0], kin.q_dot[1]],
-            [f[0], f[1]],
+            [given[0], given[1]],
+            [given[2], given[3]],
+            [given[4], given[5]],
         );
         let mut c = impadm_arm_command {
             kind: impadm_command_kind::IMPADM_COMMAND_EFFORT,
@@ -267,6 +305,7 @@ pub fn arm_loop(
             };
         });
         assert_eq!(status, IMPADM_OK, "sample {k}");
+        each(&c);
         seen.record(h, &mut last);
         let u = match c.kind {
             impadm_command_kind::IMPADM_COMMAND_EFFORT => Command::Effort(Vector2::from(c.effort)),
