@@ -54,6 +54,21 @@ fn commands(
 
 #[test]
 fn with_every_guard_off_the_wrapper_changes_nothing() {
+    // The ramp time of a retarget is a setting, not a guard.
+    assert!(
+        SafetyParams {
+            retarget_time: 0.5,
+            ..SafetyParams::OFF
+        }
+        .is_off()
+    );
+    assert!(
+        !SafetyParams {
+            stale_after: Some(0.01),
+            ..SafetyParams::OFF
+        }
+        .is_off()
+    );
     for (ke, n) in [(1300.0, 0.6), (10.0, 1.0), (3200.0, 0.0)] {
         let mut s = MassSetup::nominal(ke);
         s.sim.seed = 3;

@@ -38,10 +38,10 @@ typedef enum impadm_status {
   // A panic inside the library was caught at the boundary (a bug: please report it). The
   // handle involved, if any, should be freed.
   IMPADM_ERROR_PANIC = 10,
-  // With a safety guard on: neither the controller nor the safety layer's fallback gave a
-  // finite command (the arm exactly at a singular configuration, where the impedance law
-  // divides by zero). Nothing safe to send: `*out` is not written, the fault stays latched;
-  // stop the drive.
+  // With a safety guard on: the safety layer produced a non-finite command. A defensive
+  // check: the layer sends zero effort where its fallback is not finite (the arm exactly at
+  // a singular configuration), so this should not occur. `*out` is not written, the fault
+  // stays latched; stop the drive.
   IMPADM_ERROR_NO_SAFE_COMMAND = 11,
 } impadm_status;
 

@@ -768,15 +768,11 @@ fn a_control_error_of_the_arm_is_a_control_fault_with_guards_on() {
         assert!(last_error().contains("singular"), "{}", last_error());
         assert_eq!(fault(ramping).active, 0);
         // At exactly the stretched arm the fallback (the impedance law, which solves with the
-        // Jacobian) is not finite either: nothing safe to send, and nothing is written.
-        assert_eq!(
-            up(guarded, &mut a),
-            IMPADM_ERROR_NO_SAFE_COMMAND,
-            "{}",
-            last_error()
-        );
-        assert!(a.effort.iter().all(|e| e.is_nan()), "{a:?}");
-        assert!(last_error().contains("stop the drive"), "{}", last_error());
+        // Jacobian) is not finite either: the layer sends zero effort (safe torque off).
+        let st = up(guarded, &mut a);
+        assert_eq!(st, IMPADM_OK, "{}", last_error());
+        assert_eq!(a.kind, impadm_command_kind::IMPADM_COMMAND_EFFORT);
+        assert_eq!(a.effort, [0.0, 0.0], "{a:?}");
     }
     let f = fault(guarded);
     assert_eq!(

@@ -299,7 +299,10 @@ where
         self.in_fallback = cmd.is_none();
         let cmd = cmd.unwrap_or_else(|| {
             self.activity.fallback += 1;
-            Command::Effort(self.laws.impedance(&clean))
+            let f = self.laws.impedance(&clean);
+            // No finite fallback (the arm's impedance law at an exact singularity): no effort at
+            // all, the drive's safe torque off.
+            Command::Effort(if f.all_finite() { f } else { I::Effort::zero() })
         });
         self.limit(cmd)
     }

@@ -22,6 +22,10 @@
 //!    impedance → admittance switch the limiter starts at the transferred set-point: limiting
 //!    the transfer itself would make the force jump, which the transfer exists to prevent.
 //!
+//! A command the wrapper returns is always finite: a non-finite command of the wrapped
+//! controller is a fault, and where the fallback itself is not finite (the arm's impedance law
+//! at an exact singularity) the command is zero effort, the drive's safe torque off.
+//!
 //! Two guards act inside the controller rather than around it: the bound on the duty's change
 //! per switching period (the hybrid's own quantised duty, [`crate::control::Hybrid`]), and the
 //! bumpless change of the desired impedance ([`Guarded::retarget`]: the laws' parameters move
@@ -83,19 +87,13 @@ impl SafetyParams {
         retarget_time: 0.1,
     };
 
-    /// Whether any guard that wraps the controller is on (the duty bound acts inside the
-    /// hybrid, and the measurement check and the fallback are always part of a wrapper).
-    pub fn wraps(&self) -> bool {
-        let off = Self::OFF;
-        Self {
-            duty_step_limit: None,
-            ..*self
-        } != off
-    }
-
-    /// Whether every guard is off.
+    /// Whether every guard is off (`retarget_time` is a setting of [`Guarded::retarget`], not a
+    /// guard: it does not count).
     pub fn is_off(&self) -> bool {
-        *self == Self::OFF
+        Self {
+            retarget_time: Self::OFF.retarget_time,
+            ..*self
+        } == Self::OFF
     }
 
     /// Checks every limit (positive, finite; the duty bound in `(0, 1]`, the filter's cutoff
