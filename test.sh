@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # The tests: the Rust workspace (cargo test --workspace), then the Python package in a virtual
-# environment it creates by itself (.venv: maturin, numpy, pytest, mujoco from
+# environment it creates by itself (.venv: maturin, numpy, pytest, mujoco and ray[tune] from
 # crates/py/requirements-test.txt), built and installed with maturin, tested with pytest
-# (crates/py/tests, and mujoco/tests and python/tests when they exist).
+# (crates/py/tests, and mujoco/tests and python/tests when they exist). The Ray tests
+# (crates/py/tests/test_ray.py, docs/RAY.md) start a two-node Ray cluster on 127.0.0.1 and end
+# with `ray stop --force`, which stops every Ray process of the machine.
 #
 #   IMPADM_SKIP_PYTHON=1   the Rust-only path (no Python needed)
+#   IMPADM_SKIP_RAY=1      skip the Ray tests (beside a Ray cluster of your own)
 #   CARGO_TEST_ARGS="…"    extra arguments for cargo test (with CI set: --locked)
 #   PYTHON=python3.11      the interpreter that creates .venv (default python3)
 set -euo pipefail

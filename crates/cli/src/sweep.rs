@@ -5,14 +5,13 @@ mod optimal;
 
 use crate::output::Staging;
 use anyhow::{Context, Result, anyhow, bail};
-use impadm_scenario::sweep::Optimum;
 use impadm_scenario::sweep::{
-    Axis, Grid, PointResult, check_duty_axis, run_names, run_point, stiffness_duty,
+    Axis, Grid, Optimum, PointResult, PointRow, Summary, Timing, check_duty_axis, points_csv,
+    run_names, run_point, stiffness_duty,
 };
 use impadm_scenario::{Override, Scenario, load_str_at};
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -177,55 +176,28 @@ pub fn run_counted(args: &Args, counter: Option<&ProgressBar>) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
 
     let title = points[0].title.clone().unwrap_or_else(|| stem.clone());
+    let rows: Vec<PointRow> = results.iter().map(PointRow::from).collect();
     let optimum = stiffness_duty(&grid, &results);
-    let runs = results.len() * run_names.len();
-    let summary = Summary {
-        impadm_version: env!("CARGO_PKG_VERSION"),
-        scenario: path.display().to_string(),
-        title: title.clone(),
-        plant: points[0]
+    let summary = Summary::new(
+        path.display().to_string(),
+        title.clone(),
+        points[0]
             .runs
             .first()
             .map(|r| r.resolved.plant)
             .unwrap_or_default(),
-        runs: run_names.clone(),
-        grid: grid
-            .axes
-            .iter()
-            .map(|a| AxisSummary {
-                key: a.key.clone(),
-                arg: a.arg.clone(),
-                count: a.len(),
-                values: a.labels.clone(),
-            })
-            .collect(),
-        set: args.set.clone(),
-        points: results.len(),
-        stable_points: results.iter().filter(|r| r.stable()).count(),
-        unstable_points: results.iter().filter(|r| !r.stable()).count(),
-        labels: impadm::RunLabel::ALL
-            .iter()
-            .map(|&l| {
-                (
-                    l.as_str(),
-                    results.iter().filter(|r| r.label() == l).count(),
-                )
-            })
-            .collect(),
-        runs_simulated: runs,
-        threads,
-        simulation_time_s: sim_time,
-        wall_time_s: 0.0,
-        runs_per_second: runs as f64 / sim_time.max(1e-9),
-        optimal: optimum.as_ref().map(|(_, rows, none)| OptimalSummary {
-            file: (!rows.is_empty()).then(|| "optimal.csv".into()),
-            stiffnesses: rows.len(),
-            stiffnesses_without_a_stable_duty: none.clone(),
-            tie_break: "the smaller duty",
-        }),
-    };
+        &run_names,
+        &grid,
+        &args.set,
+        &rows,
+        Timing {
+            threads,
+            simulation_time_s: sim_time,
+            wall_time_s: 0.0,
+        },
+    );
 
-    staging.write("points.csv", points_csv(&grid, &run_names, &results))?;
+    staging.write("points.csv", points_csv(&grid, &run_names, &rows))?;
     if let Some((map, rows, _)) = &optimum {
         if !rows.is_empty() {
             staging.write("optimal.csv", optimal::optimal_csv(rows))?;
@@ -248,10 +220,7 @@ pub fn run_counted(args: &Args, counter: Option<&ProgressBar>) -> Result<()> {
         wall_time_s: started.elapsed().as_secs_f64(),
         ..summary
     };
-    staging.write(
-        "summary.json",
-        serde_json::to_string_pretty(&summary)? + "\n",
-    )?;
+    staging.write("summary.json", summary.to_json())?;
     let done = staging.commit()?;
     if !args.quiet {
         print_report(&summary, optimum.as_ref().map(|(_, r, n)| (&r[..], &n[..])));
@@ -259,89 +228,6 @@ pub fn run_counted(args: &Args, counter: Option<&ProgressBar>) -> Result<()> {
         println!("wrote {}", done.dir.display());
     }
     Ok(())
-}
-
-/// A number for the CSV: shortest round-trip form, `inf` for a diverged run.
-fn num(v: Option<f64>) -> String {
-    match v {
-        Some(c) if c.is_finite() => format!("{c:e}"),
-        _ => "inf".into(),
-    }
-}
-
-/// `points.csv`: the grid values, `cost`, `stable`, `label` (the worst run's), then `cost_<run>`
-/// and `label_<run>` per run.
-fn points_csv(grid: &Grid, run_names: &[String], results: &[PointResult]) -> Vec<u8> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header: Vec<String> = grid.axes.iter().map(|a| a.key.clone()).collect();
-    header.extend([
-        "cost".to_string(),
-        "stable".to_string(),
-        "label".to_string(),
-    ]);
-    header.extend(run_names.iter().map(|n| format!("cost_{n}")));
-    header.extend(run_names.iter().map(|n| format!("label_{n}")));
-    w.write_record(&header).expect("writing to memory");
-    for (i, r) in results.iter().enumerate() {
-        let mut rec: Vec<String> = grid
-            .coords(i)
-            .iter()
-            .zip(&grid.axes)
-            .map(|(&j, a)| a.labels[j].clone())
-            .collect();
-        rec.push(num(Some(r.cost())));
-        rec.push(r.stable().to_string());
-        rec.push(r.label().as_str().to_string());
-        rec.extend(
-            r.outcomes
-                .iter()
-                .map(|o| num(o.cost.filter(|_| o.stable()))),
-        );
-        rec.extend(r.outcomes.iter().map(|o| o.label.as_str().to_string()));
-        w.write_record(&rec).expect("writing to memory");
-    }
-    w.into_inner().expect("writing to memory")
-}
-
-#[derive(Serialize)]
-struct AxisSummary {
-    key: String,
-    arg: String,
-    count: usize,
-    values: Vec<String>,
-}
-
-#[derive(Serialize)]
-struct OptimalSummary {
-    file: Option<String>,
-    stiffnesses: usize,
-    stiffnesses_without_a_stable_duty: Vec<f64>,
-    tie_break: &'static str,
-}
-
-#[derive(Serialize)]
-struct Summary {
-    impadm_version: &'static str,
-    scenario: String,
-    title: String,
-    plant: impadm_scenario::PlantKind,
-    /// The runs of every point, whose J add up to its cost.
-    runs: Vec<String>,
-    grid: Vec<AxisSummary>,
-    set: Vec<String>,
-    points: usize,
-    stable_points: usize,
-    unstable_points: usize,
-    /// Points per label (a point's label is its worst run's).
-    labels: std::collections::BTreeMap<&'static str, usize>,
-    runs_simulated: usize,
-    threads: usize,
-    /// Seconds spent simulating.
-    simulation_time_s: f64,
-    /// Seconds from start to the written results.
-    wall_time_s: f64,
-    runs_per_second: f64,
-    optimal: Option<OptimalSummary>,
 }
 
 fn print_report(s: &Summary, optimum: Option<(&[Optimum], &[f64])>) {

@@ -6,6 +6,7 @@ use crate::input;
 use crate::simulate::Progress;
 use crate::{ScenarioError, threads};
 use impadm::ParamError;
+use impadm::RunLabel;
 use impadm::sim::Outcome;
 use impadm::train::{Candidate, Evaluation, RunSpec, TrainingSet, check_set, simulate_run};
 use impadm_scenario::PlantKind;
@@ -171,6 +172,40 @@ pub fn evaluate<'py>(
     threads: Option<usize>,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let plan = plan(py, policy, duty, sweep, config, stiffness, plant)?;
+    let outcomes = run_jobs(
+        py,
+        &plan.set,
+        &plan.candidates,
+        &plan.jobs,
+        threads,
+        progress,
+    )?;
+    let runs: Vec<(Option<f64>, RunLabel)> = outcomes.iter().map(|o| (o.cost, o.label)).collect();
+    report(py, &plan, &runs)
+}
+
+/// What an evaluation runs: the training set, the candidates and the runs (jobs).
+struct Plan {
+    set: TrainingSet,
+    plant: PlantKind,
+    /// The policy's name; None for `sweep=True`.
+    name: Option<String>,
+    candidates: Vec<Candidate>,
+    jobs: Vec<(usize, RunSpec)>,
+}
+
+/// The arguments of `evaluate`, checked, as a [`Plan`].
+#[allow(clippy::too_many_arguments)] // evaluate's arguments
+fn plan<'py>(
+    py: Python<'py>,
+    policy: Option<&Bound<'py, PyAny>>,
+    duty: Option<f64>,
+    sweep: bool,
+    config: Option<&Bound<'py, PyAny>>,
+    stiffness: Option<Vec<f64>>,
+    plant: Option<&str>,
+) -> PyResult<Plan> {
     let named = named(policy, duty, sweep)?;
     let config = match config {
         Some(c) => {
@@ -246,13 +281,44 @@ pub fn evaluate<'py>(
         Named::Impedance => ("impedance".into(), Candidate::Impedance),
         Named::Admittance => ("admittance".into(), Candidate::Admittance),
         Named::Duty(n) => (format!("duty_{n}"), Candidate::Fixed(n)),
-        Named::Sweep => return sweep_all(py, &set, plant, threads, progress),
+        Named::Sweep => {
+            let duties = sweep_duties();
+            let specs: Vec<RunSpec> = set.run_specs().collect();
+            let jobs = (0..duties.len())
+                .flat_map(|c| specs.iter().map(move |r| (c, *r)))
+                .collect();
+            return Ok(Plan {
+                candidates: duties.iter().map(|&n| Candidate::Fixed(n)).collect(),
+                set,
+                plant,
+                name: None,
+                jobs,
+            });
+        }
     };
     let jobs: Vec<(usize, RunSpec)> = set.run_specs().map(|r| (0, r)).collect();
-    let outcomes = run_jobs(py, &set, &[candidate], &jobs, threads, progress)?;
-    let costs: Vec<Option<f64>> = outcomes.iter().map(|o| o.cost).collect();
-    let e = Evaluation::from_costs(&set, &costs);
-    let d = evaluation(py, &set, &e)?;
+    Ok(Plan {
+        set,
+        plant,
+        name: Some(name),
+        candidates: vec![candidate],
+        jobs,
+    })
+}
+
+/// The dict `evaluate` returns, from each job's cost and label (in the plan's order).
+fn report<'py>(
+    py: Python<'py>,
+    plan: &Plan,
+    outcomes: &[(Option<f64>, RunLabel)],
+) -> PyResult<Bound<'py, PyDict>> {
+    let (set, plant) = (&plan.set, plan.plant);
+    let Some(name) = &plan.name else {
+        return sweep_all(py, set, plant, outcomes);
+    };
+    let costs: Vec<Option<f64>> = outcomes.iter().map(|o| o.0).collect();
+    let e = Evaluation::from_costs(set, &costs);
+    let d = evaluation(py, set, &e)?;
     d.set_item("policy", name)?;
     d.set_item("plant", plant_name(plant))?;
     let runs = PyDict::new(py);
@@ -284,7 +350,7 @@ pub fn evaluate<'py>(
     runs.set_item("finished", PyArray1::from_vec(py, e.finished.clone()))?;
     runs.set_item(
         "label",
-        PyList::new(py, outcomes.iter().map(|o| o.label.as_str()))?,
+        PyList::new(py, outcomes.iter().map(|o| o.1.as_str()))?,
     )?;
     d.set_item("runs", runs)?;
     Ok(d)
@@ -304,24 +370,18 @@ fn stem(p: &std::path::Path) -> String {
     s
 }
 
-/// `sweep=True`: every fixed duty of the 0.05 grid.
+/// `sweep=True`: every fixed duty of the 0.05 grid, from each run's cost.
 fn sweep_all<'py>(
     py: Python<'py>,
     set: &TrainingSet,
     plant: PlantKind,
-    threads: Option<usize>,
-    progress: Option<&Bound<'py, PyAny>>,
+    runs: &[(Option<f64>, RunLabel)],
 ) -> PyResult<Bound<'py, PyDict>> {
     let duties = sweep_duties();
-    let candidates: Vec<Candidate> = duties.iter().map(|&n| Candidate::Fixed(n)).collect();
-    let specs: Vec<RunSpec> = set.run_specs().collect();
-    let jobs: Vec<(usize, RunSpec)> = (0..duties.len())
-        .flat_map(|c| specs.iter().map(move |r| (c, *r)))
-        .collect();
-    let outcomes = run_jobs(py, set, &candidates, &jobs, threads, progress)?;
-    let evals: Vec<Evaluation> = outcomes
-        .chunks(specs.len())
-        .map(|o| Evaluation::from_costs(set, &o.iter().map(|o| o.cost).collect::<Vec<_>>()))
+    let per = set.run_specs().count();
+    let evals: Vec<Evaluation> = runs
+        .chunks(per)
+        .map(|o| Evaluation::from_costs(set, &o.iter().map(|o| o.0).collect::<Vec<_>>()))
         .collect();
     let s = fixed_sweep(set, duties, evals);
     let d = PyDict::new(py);
@@ -368,4 +428,112 @@ fn sweep_all<'py>(
     o.set_item("map", m)?;
     d.set_item("per_stiffness_optimal", o)?;
     Ok(d)
+}
+
+/// evaluate_size(policy=None, *, duty=None, sweep=False, config=None, stiffness=None,
+///               plant=None) -> int
+///
+/// The number of runs `evaluate` with these arguments simulates (one per training-set run, ×21
+/// duties for sweep=True), after checking them: the first step of an evaluation split with
+/// `evaluate_part` and `evaluate_gather`.
+#[pyfunction]
+#[pyo3(signature = (policy=None, *, duty=None, sweep=false, config=None, stiffness=None, plant=None))]
+#[allow(clippy::too_many_arguments)] // a Python signature of keyword arguments
+pub fn evaluate_size<'py>(
+    py: Python<'py>,
+    policy: Option<&Bound<'py, PyAny>>,
+    duty: Option<f64>,
+    sweep: bool,
+    config: Option<&Bound<'py, PyAny>>,
+    stiffness: Option<Vec<f64>>,
+    plant: Option<&str>,
+) -> PyResult<usize> {
+    Ok(plan(py, policy, duty, sweep, config, stiffness, plant)?
+        .jobs
+        .len())
+}
+
+/// evaluate_part(start, stop, policy=None, *, duty=None, sweep=False, config=None,
+///               stiffness=None, plant=None, threads=None) -> list
+///
+/// Runs `start` … `stop - 1` (0-based, `evaluate`'s order) of the runs `evaluate` with these
+/// arguments simulates; per run `(cost, label)` (cost None where it did not finish). Each run
+/// depends only on itself, so any split gathers (`evaluate_gather`) into `evaluate`'s result.
+#[pyfunction]
+#[pyo3(signature = (start, stop, policy=None, *, duty=None, sweep=false, config=None, stiffness=None, plant=None, threads=None))]
+#[allow(clippy::too_many_arguments)] // a Python signature of keyword arguments
+pub fn evaluate_part<'py>(
+    py: Python<'py>,
+    start: usize,
+    stop: usize,
+    policy: Option<&Bound<'py, PyAny>>,
+    duty: Option<f64>,
+    sweep: bool,
+    config: Option<&Bound<'py, PyAny>>,
+    stiffness: Option<Vec<f64>>,
+    plant: Option<&str>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyList>> {
+    let plan = plan(py, policy, duty, sweep, config, stiffness, plant)?;
+    let n = plan.jobs.len();
+    if start >= stop || stop > n {
+        return Err(PyValueError::new_err(format!(
+            "start = {start}, stop = {stop}: must satisfy 0 <= start < stop <= {n} (the runs)"
+        )));
+    }
+    let outcomes = run_jobs(
+        py,
+        &plan.set,
+        &plan.candidates,
+        &plan.jobs[start..stop],
+        threads,
+        None,
+    )?;
+    let out = PyList::empty(py);
+    for o in &outcomes {
+        out.append((o.cost, o.label.as_str()))?;
+    }
+    Ok(out)
+}
+
+/// evaluate_gather(runs, policy=None, *, duty=None, sweep=False, config=None, stiffness=None,
+///                 plant=None) -> dict
+///
+/// Every run's `(cost, label)` (`evaluate_part`'s lists, concatenated in order) into the dict
+/// `evaluate` with these arguments returns.
+#[pyfunction]
+#[pyo3(signature = (runs, policy=None, *, duty=None, sweep=false, config=None, stiffness=None, plant=None))]
+#[allow(clippy::too_many_arguments)] // a Python signature of keyword arguments
+pub fn evaluate_gather<'py>(
+    py: Python<'py>,
+    runs: &Bound<'py, PyAny>,
+    policy: Option<&Bound<'py, PyAny>>,
+    duty: Option<f64>,
+    sweep: bool,
+    config: Option<&Bound<'py, PyAny>>,
+    stiffness: Option<Vec<f64>>,
+    plant: Option<&str>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let plan = plan(py, policy, duty, sweep, config, stiffness, plant)?;
+    let given: Vec<(Option<f64>, String)> = runs.extract().map_err(|_| {
+        PyTypeError::new_err("runs: expected evaluate_part's lists of (cost, label)")
+    })?;
+    if given.len() != plan.jobs.len() {
+        return Err(PyValueError::new_err(format!(
+            "runs: {} runs given, the evaluation has {}",
+            given.len(),
+            plan.jobs.len()
+        )));
+    }
+    let runs = given
+        .into_iter()
+        .enumerate()
+        .map(|(i, (c, l))| {
+            let label = impadm_scenario::sweep::parse_label(&l).ok_or_else(|| {
+                PyValueError::new_err(format!("runs[{i}]: label = {l:?}: not a run label"))
+            })?;
+            Ok((c, label))
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    report(py, &plan, &runs)
 }

@@ -14,6 +14,7 @@
 mod controller;
 mod evaluate;
 mod input;
+mod session;
 mod simulate;
 mod stability;
 mod sweep;
@@ -78,10 +79,21 @@ fn _impadm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(resolve, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_size, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_part, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_gather, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::evaluate_size, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::evaluate_part, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::evaluate_gather, m)?)?;
     m.add_function(wrap_pyfunction!(stability::stability, m)?)?;
+    m.add_function(wrap_pyfunction!(stability::stability_size, m)?)?;
+    m.add_function(wrap_pyfunction!(stability::stability_part, m)?)?;
+    m.add_function(wrap_pyfunction!(stability::stability_gather, m)?)?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add_class::<simulate::SimResult>()?;
+    m.add_class::<session::TrainSession>()?;
+    m.add_class::<session::FitnessEvaluator>()?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<controller::PyCommand>()?;
     Ok(())

@@ -1,5 +1,7 @@
 //! `impadm.stability`: ρ of the closed loop's period map over a grid (the CLI's `impadm
 //! stability` without its files and plots; the rows are `impadm_scenario::stability::rows`).
+//! `stability_size`, `stability_part` and `stability_gather` are the same computation split
+//! into units of one (period, delay, stiffness) each, for `impadm.ray.stability`.
 
 use crate::input;
 use crate::simulate::Progress;
@@ -10,7 +12,7 @@ use impadm_scenario::stability::{DutyGrid, load_stability_str_at};
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyTuple};
 
 /// stability(config, *, threads=None, progress=None) -> dict
 ///
@@ -59,6 +61,15 @@ pub fn stability<'py>(
             }
         }
     }
+    table(py, &config, &rows)
+}
+
+/// The dict `stability` returns for `rows` (every grid point, in the config's order).
+fn table<'py>(
+    py: Python<'py>,
+    config: &impadm_scenario::stability::StabilityConfig,
+    rows: &[Row],
+) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     out.set_item(
         "plant",
@@ -85,7 +96,7 @@ pub fn stability<'py>(
     }
     out.set_item("columns", cols)?;
     let maps = PyList::empty(py);
-    for b in blocks(&config, &rows) {
+    for b in blocks(config, rows) {
         let m = PyDict::new(py);
         m.set_item("period", b.period)?;
         m.set_item("delay", b.delay)?;
@@ -100,4 +111,143 @@ pub fn stability<'py>(
     out.set_item("maps", maps)?;
     out.set_item("resolved", &config.resolved)?;
     Ok(out)
+}
+
+/// The config, loaded (errors name the file, as `stability`'s).
+fn load<'py>(
+    config: &Bound<'py, PyAny>,
+) -> PyResult<(impadm_scenario::stability::StabilityConfig, String)> {
+    let text = input::text_of(config)?;
+    let context = match &text.source {
+        input::Source::File(p) => format!("in config {}: ", p.display()),
+        input::Source::Text => String::new(),
+    };
+    let config = load_stability_str_at(&text.text, &text.base)
+        .map_err(|e| ScenarioError::new_err(format!("{context}{e}")))?;
+    Ok((config, context))
+}
+
+/// The (period, delay, stiffness) of unit `u`, in `stability`'s order.
+fn unit(config: &impadm_scenario::stability::StabilityConfig, u: usize) -> (f64, f64, f64) {
+    let (nd, nk) = (config.delays.len(), config.stiffness.len());
+    (
+        config.periods[u / (nd * nk)],
+        config.delays[(u / nk) % nd],
+        config.stiffness[u % nk],
+    )
+}
+
+fn units(config: &impadm_scenario::stability::StabilityConfig) -> usize {
+    config.periods.len() * config.delays.len() * config.stiffness.len()
+}
+
+/// stability_size(config) -> int
+///
+/// The number of units (one period, delay and stiffness each, every duty) of
+/// `stability(config)`, in its order: period slowest, then delay, then stiffness.
+#[pyfunction]
+pub fn stability_size(config: &Bound<'_, PyAny>) -> PyResult<usize> {
+    Ok(units(&load(config)?.0))
+}
+
+/// stability_part(config, start, stop, *, threads=None) -> list
+///
+/// The rows of units `start` … `stop - 1` of `stability(config)` (see `stability_size`), each
+/// `(period, delay, stiffness, duty, rho, extra, converged)` with `extra` the plant's extra
+/// columns (as `columns` names them). Each unit depends only on itself.
+#[pyfunction]
+#[pyo3(signature = (config, start, stop, *, threads=None))]
+pub fn stability_part<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyAny>,
+    start: usize,
+    stop: usize,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyList>> {
+    let (config, context) = load(config)?;
+    let n = units(&config);
+    if start >= stop || stop > n {
+        return Err(PyValueError::new_err(format!(
+            "start = {start}, stop = {stop}: must satisfy 0 <= start < stop <= {n} (the config's units)"
+        )));
+    }
+    let pool = threads::pool(threads)?;
+    let out = PyList::empty(py);
+    for u in start..stop {
+        let (period, delay, ke) = unit(&config, u);
+        let rows = py
+            .detach(|| pool.install(|| compute(&config, &[ke], &[period], &[delay], &|| {})))
+            .map_err(|e| PyValueError::new_err(format!("{context}{e:#}")))?;
+        py.check_signals()?;
+        for r in rows {
+            out.append(PyTuple::new(
+                py,
+                [
+                    r.period.into_pyobject(py)?.into_any(),
+                    r.delay.into_pyobject(py)?.into_any(),
+                    r.stiffness.into_pyobject(py)?.into_any(),
+                    r.duty.into_pyobject(py)?.into_any(),
+                    r.rho.into_pyobject(py)?.into_any(),
+                    PyList::new(py, &r.extra)?.into_any(),
+                    pyo3::types::PyBool::new(py, r.converged)
+                        .to_owned()
+                        .into_any(),
+                ],
+            )?)?;
+        }
+    }
+    Ok(out)
+}
+
+/// stability_gather(config, rows) -> dict
+///
+/// Every unit's rows (`stability_part`'s lists, concatenated in order) into the dict
+/// `stability(config)` returns.
+#[pyfunction]
+pub fn stability_gather<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyAny>,
+    rows: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (config, _) = load(config)?;
+    type Tuple = (f64, f64, f64, f64, f64, Vec<f64>, bool);
+    let rows: Vec<Tuple> = rows.extract().map_err(|_| {
+        pyo3::exceptions::PyTypeError::new_err(
+            "rows: expected stability_part's rows (period, delay, stiffness, duty, rho, extra, converged)",
+        )
+    })?;
+    if rows.len() != config.points() {
+        return Err(PyValueError::new_err(format!(
+            "rows: {} rows for a grid of {} points",
+            rows.len(),
+            config.points()
+        )));
+    }
+    let extra = extra_columns(config.plant).len();
+    let rows = rows
+        .into_iter()
+        .enumerate()
+        .map(|(i, (period, delay, stiffness, duty, rho, e, converged))| {
+            if e.len() != extra {
+                return Err(PyValueError::new_err(format!(
+                    "rows[{i}]: {} extra columns, the {} has {extra}",
+                    e.len(),
+                    match config.plant {
+                        PlantKind::Mass => "mass",
+                        PlantKind::Arm => "arm",
+                    }
+                )));
+            }
+            Ok(Row {
+                period,
+                delay,
+                stiffness,
+                duty,
+                rho,
+                extra: e,
+                converged,
+            })
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    table(py, &config, &rows)
 }

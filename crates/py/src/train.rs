@@ -101,8 +101,32 @@ pub fn train<'py>(
     if let Some(e) = error {
         return Err(e);
     }
+    result(
+        py,
+        &config,
+        &trainer,
+        &fit,
+        &rows,
+        finished,
+        "impadm.train (Python)",
+    )
+}
+
+/// The dict `train` returns for `trainer` (after `rows` of log, `finished` or not) under
+/// `config`: the network `choose` returns, its fitness on the training set by `fit`, the log
+/// and the weights file (whose provenance's source is `source`). Shared with `TrainSession`.
+#[allow(clippy::too_many_arguments)] // the training's independent parts
+pub fn result<'py>(
+    py: Python<'py>,
+    config: &impadm_scenario::train::TrainConfig,
+    trainer: &Trainer,
+    fit: &BatchFitness,
+    rows: &[GenerationStats],
+    finished: bool,
+    source: &str,
+) -> PyResult<Bound<'py, PyDict>> {
     let chosen = py
-        .detach(|| choose(&config, &trainer))
+        .detach(|| choose(config, trainer))
         .map_err(PyValueError::new_err)?;
     let candidate = Candidate::neural(fit.set(), &chosen.parameters)
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -160,7 +184,7 @@ pub fn train<'py>(
         None => d.set_item("validation", py.None())?,
     }
     let provenance = Provenance {
-        source: "impadm.train (Python)".into(),
+        source: source.into(),
         seed: Some(trainer.seed),
         fitness: Some(eval.fitness),
         evaluations: Some(trainer.evaluations()),

@@ -15,16 +15,21 @@ The controller of a scenario for your own loop:
 >>> cmd = ctl.update(0.0, 0.0, 0.0, 0.0)                        # doctest: +SKIP
 >>> force = ctl.drive(cmd, 0.0, 0.0, 0.0, 0.0)                  # doctest: +SKIP
 
-Functions: resolve, simulate, sweep, evaluate, stability, train. Classes: Controller, Command, Result.
+Functions: resolve, simulate, sweep, evaluate, stability, train. Classes: Controller, Command, Result,
+TrainSession and FitnessEvaluator (training with the fitness computed elsewhere).
 Exceptions: ScenarioError (a ValueError), ControlError (a RuntimeError). See docs/PYTHON.md.
+
+On a Ray cluster: ``import impadm.ray`` (sweeps and training; docs/RAY.md).
 """
 
 from ._impadm import (
     Command,
     ControlError,
     Controller,
+    FitnessEvaluator,
     Result,
     ScenarioError,
+    TrainSession,
     __version__,
     evaluate,
     resolve,
@@ -38,8 +43,10 @@ __all__ = [
     "Command",
     "ControlError",
     "Controller",
+    "FitnessEvaluator",
     "Result",
     "ScenarioError",
+    "TrainSession",
     "__version__",
     "evaluate",
     "resolve",

@@ -103,6 +103,127 @@ def train(
 ) -> dict[str, Any]:
     """Trains the neural duty policy (impadm train): parameters, F, log, weights_json."""
 
+#: A point's row of a split sweep: per run (cost or None, stable, label).
+PointRow = list[Tuple[Optional[float], bool, str]]
+Grid = Union[Mapping[str, Any], Sequence[str]]
+
+def sweep_size(
+    scenario: Scenario, grid: Grid, *, set: Optional[Sequence[str]] = None, threads: Optional[int] = None
+) -> int:
+    """The grid's number of points, after every check sweep makes before running."""
+
+def sweep_part(
+    scenario: Scenario,
+    grid: Grid,
+    start: int,
+    stop: int,
+    *,
+    set: Optional[Sequence[str]] = None,
+    threads: Optional[int] = None,
+) -> list[PointRow]:
+    """Runs grid points start..stop-1 of sweep(scenario, grid, set=set): one row per point."""
+
+def sweep_gather(
+    scenario: Scenario,
+    grid: Grid,
+    rows: Sequence[PointRow],
+    *,
+    set: Optional[Sequence[str]] = None,
+    out: Union[str, os.PathLike[str], None] = None,
+    threads: int = 1,
+    simulation_time_s: float = 0.0,
+    wall_time_s: float = 0.0,
+) -> dict[str, Any]:
+    """Every point's row into sweep's dict and, with out, impadm sweep's points.csv,
+    optimal.csv and summary.json (the same writer); `files` lists what was written."""
+
+def evaluate_size(
+    policy: Union[str, os.PathLike[str], None] = None,
+    *,
+    duty: Optional[float] = None,
+    sweep: bool = False,
+    config: Optional[Scenario] = None,
+    stiffness: Optional[Sequence[float]] = None,
+    plant: Optional[Literal["mass", "arm"]] = None,
+) -> int:
+    """The number of runs evaluate(...) with these arguments simulates, after its checks."""
+
+def evaluate_part(
+    start: int,
+    stop: int,
+    policy: Union[str, os.PathLike[str], None] = None,
+    *,
+    duty: Optional[float] = None,
+    sweep: bool = False,
+    config: Optional[Scenario] = None,
+    stiffness: Optional[Sequence[float]] = None,
+    plant: Optional[Literal["mass", "arm"]] = None,
+    threads: Optional[int] = None,
+) -> list[Tuple[Optional[float], str]]:
+    """Runs start..stop-1 of evaluate(...)'s runs: per run (cost or None, label)."""
+
+def evaluate_gather(
+    runs: Sequence[Tuple[Optional[float], str]],
+    policy: Union[str, os.PathLike[str], None] = None,
+    *,
+    duty: Optional[float] = None,
+    sweep: bool = False,
+    config: Optional[Scenario] = None,
+    stiffness: Optional[Sequence[float]] = None,
+    plant: Optional[Literal["mass", "arm"]] = None,
+) -> dict[str, Any]:
+    """Every run's (cost, label), in order, into evaluate(...)'s dict."""
+
+#: A row of a split stability map: period, delay, stiffness, duty, rho, extra columns, converged.
+StabilityRow = Tuple[float, float, float, float, float, list[float], bool]
+
+def stability_size(config: Scenario) -> int:
+    """Units (one period, delay and stiffness each) of stability(config), in its order."""
+
+def stability_part(
+    config: Scenario, start: int, stop: int, *, threads: Optional[int] = None
+) -> list[StabilityRow]:
+    """The rows of units start..stop-1 of stability(config)."""
+
+def stability_gather(config: Scenario, rows: Sequence[StabilityRow]) -> dict[str, Any]:
+    """Every unit's rows, in order, into stability(config)'s dict."""
+
+class TrainSession:
+    """impadm.train one generation at a time, the fitness computed by the caller (ask/tell)."""
+
+    def __init__(self, config: Scenario, *, seed: Optional[int] = None) -> None: ...
+    @staticmethod
+    def resume(checkpoint: str) -> "TrainSession":
+        """The session whose checkpoint() text this is."""
+    def checkpoint(self) -> str:
+        """The session's state as JSON text (configuration, log, optimiser)."""
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def generations(self) -> int: ...
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def config(self) -> str:
+        """The resolved configuration (TOML), for FitnessEvaluator."""
+    def ask(self) -> npt.NDArray[np.float64]:
+        """The next generation's points, shape (n, dim)."""
+    def tell(self, fitness: FloatArray) -> dict[str, Any]:
+        """Their F, in order; runs the generation and returns its log row."""
+    def result(self) -> dict[str, Any]:
+        """The dict impadm.train returns, for the training so far."""
+
+class FitnessEvaluator:
+    """A training configuration's training set, loaded once, evaluating F of points."""
+
+    def __init__(self, config: Scenario, *, threads: Optional[int] = None) -> None: ...
+    @property
+    def dim(self) -> int: ...
+    def evaluate(self, xs: npt.NDArray[np.float64]) -> FloatArray:
+        """F of each row of xs (shape (n, dim))."""
+
 class Command:
     """What the controller asks of the drive for one sample."""
 

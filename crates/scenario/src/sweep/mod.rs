@@ -2,8 +2,13 @@
 //! the grid, each point's result, and for a stiffness × duty grid the optimal fixed duty per
 //! stiffness (thesis §4.3, figs 4.7 and 5.8). The CLI adds threads, files and plots.
 
+mod files;
 mod grid;
 
+pub use files::{
+    AxisSummary, OptimalSummary, PointRow, RunRow, Summary, Timing, parse_label, points_csv,
+    stiffness_duty_rows,
+};
 pub use grid::{Axis, Grid, MAX_POINTS};
 
 use crate::{Scenario, Setup};
@@ -103,34 +108,8 @@ pub fn stiffness_duty(
     grid: &Grid,
     results: &[PointResult],
 ) -> Option<(CostMap, Vec<Optimum>, Vec<f64>)> {
-    if grid.axes.len() != 2 {
-        return None;
-    }
-    let find = |key: &str| grid.axes.iter().position(|a| a.key == key);
-    let (ak, an) = (find(STIFFNESS)?, find(DUTY)?);
-    let (ks, ns) = (grid.axes[ak].numbers()?, grid.axes[an].numbers()?);
-    let (ok, on) = (ascending(&ks), ascending(&ns));
-    // rank[i] = position of value i in ascending order
-    let rank = |order: &[usize]| {
-        let mut r = vec![0; order.len()];
-        for (pos, &i) in order.iter().enumerate() {
-            r[i] = pos;
-        }
-        r
-    };
-    let (rk, rn) = (rank(&ok), rank(&on));
-    let mut cost = vec![vec![f64::INFINITY; ks.len()]; ns.len()];
-    for (i, r) in results.iter().enumerate() {
-        let c = grid.coords(i);
-        cost[rn[c[an]]][rk[c[ak]]] = r.cost();
-    }
-    let map = CostMap {
-        stiffness: ok.iter().map(|&i| ks[i]).collect(),
-        duty: on.iter().map(|&i| ns[i]).collect(),
-        cost,
-    };
-    let (rows, none) = map.optimal();
-    Some((map, rows, none))
+    let costs: Vec<f64> = results.iter().map(PointResult::cost).collect();
+    files::stiffness_duty_costs(grid, &costs)
 }
 
 /// The cost of a stiffness × duty grid on sorted axes.
