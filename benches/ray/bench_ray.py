@@ -6,7 +6,7 @@ tests' cluster), and times against the same work run locally on one thread:
 * a sweep (the mass's two steps, 1 s each, over a stiffness × duty grid) locally
   (``impadm.sweep``, threads=1), on Ray in one chunk, and on Ray in one chunk per point: the
   overhead per task is (Ray − local) / tasks;
-* training (the small GA of the tests' configuration, population 50) locally
+* training (the GA, population 200, 5 generations, on the thesis's 17 stiffnesses × 2 steps of 1 s) locally
   (``impadm.train`` with RAYON_NUM_THREADS=1) and on Ray with one actor: the overhead per
   generation is (Ray − local) / generations;
 * the same sweep and training on two one-CPU nodes: the scaling from 1 to 2 workers.
@@ -35,23 +35,23 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 RAY = str(pathlib.Path(sys.executable).with_name("ray"))
 SCENARIO = "scenarios/sweep_mass_steps.toml"
-GRID = ["environment.stiffness=100:3100:250", "controller.duty=0:1:0.1"]  # 13 × 11 = 143 points
+GRID = ["environment.stiffness=10:3210:50", "controller.duty=0:1:0.05"]  # 65 × 21 = 1365 points
 CONFIG = """
 title = "bench"
 plant = "mass"
 seed = 3
 [training_set]
-stiffness = [10, 1000, 2000, 3200]
+stiffness = [10, 210, 410, 610, 810, 1010, 1210, 1410, 1610, 1810, 2010, 2210, 2410, 2610, 2810, 3010, 3210]
 steps = [0.5, -0.5]
-duration = 0.5
+duration = 1.0
 noise_seed = 1
 [bounds]
 hidden_lower = [-1500, -100, -10]
 hidden_upper = [1500, 100, 10]
 [optimizer]
 kind = "ga"
-population = 50
-max_generations = 10
+population = 200
+max_generations = 4
 """
 
 
@@ -62,12 +62,14 @@ def ray_cmd(env, *args):
 
 
 def timed(f, repeat):
-    times, out = [], None
+    """The median time of `repeat` calls of f, and that call's result."""
+    runs = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         out = f()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+        runs.append((time.perf_counter() - t0, out))
+    runs.sort(key=lambda r: r[0])
+    return runs[len(runs) // 2]
 
 
 def main():
@@ -95,6 +97,16 @@ def main():
     gens = len(tl["log"]["best"])
     res.update(points=points, generations=gens, sweep_local_s=t_sweep_local,
                train_local_s=t_train_local)
+    # A generation locally: ask, F on one thread in this process, tell (what a Ray generation
+    # does but for the round trip).
+    local_gen = []
+    for _ in range(a.repeat):
+        session, ev = impadm.TrainSession(CONFIG), impadm.FitnessEvaluator(CONFIG, threads=1)
+        while not session.finished:
+            t0 = time.perf_counter()
+            session.tell(ev.evaluate(session.ask()))
+            local_gen.append(time.perf_counter() - t0)
+    res["train_local_generation_median_s"] = statistics.median(local_gen)
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -133,6 +145,8 @@ def main():
             t, d = timed(lambda: check_train(iray.train(CONFIG, actors=workers)), a.repeat)
             res[f"train_ray_{w}_s"] = t
             res[f"train_ray_{w}_generation_median_s"] = statistics.median(d["ray"]["generation_s"])
+            # The first generation waits for the actors to start and load the training set.
+            res[f"train_ray_{w}_first_generation_s"] = d["ray"]["generation_s"][0]
     finally:
         if ray.is_initialized():
             ray.shutdown()
@@ -140,13 +154,14 @@ def main():
     res["uptime_end"] = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
 
     res["overhead_per_task_s"] = (res[f"sweep_ray_1w_{points}chunks_s"] - t_sweep_local) / points
-    res["overhead_per_generation_s"] = (res["train_ray_1w_s"] - t_train_local) / gens
+    res["overhead_per_generation_s"] = (
+        res["train_ray_1w_generation_median_s"] - res["train_local_generation_median_s"])
     res["sweep_speedup_1_to_2_workers"] = (
         res[f"sweep_ray_1w_1chunks_s"] / res[f"sweep_ray_2w_2chunks_s"])
     res["train_speedup_1_to_2_workers"] = res["train_ray_1w_s"] / res["train_ray_2w_s"]
 
     print(f"{res['uptime_start']}")
-    print(f"sweep: {points} points; training: {gens} generations of population 50")
+    print(f"sweep: {points} points; training: {gens} generations of population 200")
     for k, v in res.items():
         if isinstance(v, float):
             print(f"  {k:40s} {v:10.4f}")
