@@ -3,7 +3,7 @@
 # environment it creates by itself (.venv: maturin, numpy, pytest, mujoco and ray[tune] from
 # crates/py/requirements-test.txt), built and installed with maturin, tested with pytest
 # (crates/py/tests, and mujoco/tests and python/tests when they exist). The Ray tests
-# (crates/py/tests/test_ray.py, docs/RAY.md) start a two-node Ray cluster on 127.0.0.1 and end
+# (crates/py/tests/test_ray.py, docs/RAY.md) start a two-node Ray cluster on this machine and end
 # with `ray stop --force`, which stops every Ray process of the machine.
 #
 #   IMPADM_SKIP_PYTHON=1   the Rust-only path (no Python needed)

@@ -111,8 +111,7 @@ def main():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    common = ["--num-cpus=1", "--object-store-memory=100000000", "--disable-usage-stats",
-              "--node-ip-address=127.0.0.1"]
+    common = ["--num-cpus=1", "--object-store-memory=100000000", "--disable-usage-stats"]
     try:
         ray_cmd(env, "start", "--head", f"--port={port}", "--include-dashboard=false", *common)
         ray.init(address=f"127.0.0.1:{port}", log_to_driver=False)

@@ -52,14 +52,15 @@ def _ray(*args):
 
 @pytest.fixture(scope="module")
 def cluster():
-    """A head and one more node, 1 CPU each, bound to 127.0.0.1; always stopped. The tests run
+    """A head and one more node, 1 CPU each, on this machine; always stopped. The tests run
     in the repository's root (the scenario paths are relative to it, as for the CLI)."""
     port = _free_port()
     cwd = os.getcwd()
     saved = {k: os.environ.get(k) for k in ("RAY_USAGE_STATS_ENABLED", "RAY_AUTH_TOKEN")}
     os.environ.update({k: ENV[k] for k in saved})
-    common = ["--num-cpus=1", "--object-store-memory=100000000", "--disable-usage-stats",
-              "--node-ip-address=127.0.0.1"]
+    # The driver connects through 127.0.0.1; Ray 2.61's processes still listen on every
+    # interface (the token guards them).
+    common = ["--num-cpus=1", "--object-store-memory=100000000", "--disable-usage-stats"]
     try:
         head = _ray("start", "--head", f"--port={port}", "--include-dashboard=false", *common)
         assert head.returncode == 0, head.stdout + head.stderr
@@ -137,8 +138,9 @@ def _task_pids(name):
     return pids
 
 
-def test_a_worker_killed_mid_sweep_changes_nothing(cluster, cli_sweep, tmp_path):
-    """One worker is SIGKILLed while it runs a chunk; Ray runs the chunk again elsewhere."""
+def _kill_one_task_worker(run):
+    """Runs `run()` while SIGKILLing the first Ray worker seen running a chunk; the PIDs
+    killed and run's result."""
     killed, stop = [], threading.Event()
 
     def killer():
@@ -150,26 +152,44 @@ def test_a_worker_killed_mid_sweep_changes_nothing(cluster, cli_sweep, tmp_path)
                     break
                 except ProcessLookupError:
                     pass
-            time.sleep(0.02)
+            time.sleep(0.005)
 
     t = threading.Thread(target=killer)
     t.start()
     try:
-        # 15 one-point chunks of 2 s runs: long enough to be caught running.
-        d = iray.sweep(SCENARIO, GRID, set=["duration=2"], out=tmp_path, chunks=15,
-                       max_retries=3)
+        return killed, run()
     finally:
         stop.set()
         t.join()
+
+
+# 15 one-point chunks of two 10 s runs (about 25 ms each): long enough to be caught running.
+LONG = ["duration=10"]
+
+
+def test_a_worker_killed_mid_sweep_changes_nothing(cluster, tmp_path):
+    """One worker is SIGKILLed while it runs a chunk; Ray runs the chunk again elsewhere."""
+    killed, d = _kill_one_task_worker(
+        lambda: iray.sweep(SCENARIO, GRID, set=LONG, out=tmp_path, chunks=15, max_retries=3))
     assert killed, "no worker was seen running a chunk"
-    local = impadm.sweep(SCENARIO, GRID, set=["duration=2"])
+    local = impadm.sweep(SCENARIO, GRID, set=LONG)
     for k, v in local["points"].items():
         np.testing.assert_array_equal(d["points"][k], v, err_msg=k)
     # The files are those of an undisturbed Ray sweep of the same grid.
     again = tmp_path / "again"
-    iray.sweep(SCENARIO, GRID, set=["duration=2"], out=again, chunks=3)
+    iray.sweep(SCENARIO, GRID, set=LONG, out=again, chunks=3)
     for f in ("points.csv", "optimal.csv"):
         assert (tmp_path / f).read_bytes() == (again / f).read_bytes(), f
+
+
+def test_without_retries_the_same_kill_fails_the_sweep(cluster):
+    """The control: the kill above does hit a running chunk, and the retry is what saves it."""
+    def run():
+        with pytest.raises(ray.exceptions.WorkerCrashedError):
+            iray.sweep(SCENARIO, GRID, set=LONG, chunks=15, max_retries=0)
+
+    killed, _ = _kill_one_task_worker(run)
+    assert killed
 
 
 def test_training_equals_local_training_and_resumes(cluster, tmp_path):
