@@ -47,7 +47,9 @@ def _free_port():
 
 
 def _ray(*args):
-    return subprocess.run([RAY, *args], env=ENV, capture_output=True, text=True, timeout=TIMEOUT)
+    # In the repository's root: the workers start there and read the scenario paths from it.
+    return subprocess.run([RAY, *args], env=ENV, capture_output=True, text=True, timeout=TIMEOUT,
+                          cwd=ROOT)
 
 
 @pytest.fixture(scope="module")
