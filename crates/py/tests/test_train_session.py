@@ -86,3 +86,12 @@ def test_session_errors_name_the_problem():
     done = drive(impadm.TrainSession(CONFIG), [ev])
     with pytest.raises(RuntimeError, match="has finished"):
         done.ask()
+
+
+def test_the_sessions_resolved_config_gives_the_same_fitness_normalised():
+    """impadm.ray's actors build their set from `session.config` (the resolved TOML): with
+    normalised costs too, the training is impadm.train's."""
+    cfg = CONFIG.replace("noise_seed = 1", "noise_seed = 1\nnormalise = true")
+    local = impadm.train(cfg, seed=2)
+    s = impadm.TrainSession(cfg, seed=2)
+    same_training(local, drive(s, [impadm.FitnessEvaluator(s.config)]).result())
