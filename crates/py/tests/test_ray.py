@@ -24,10 +24,10 @@ if os.environ.get("IMPADM_SKIP_RAY") == "1":
 ray = pytest.importorskip("ray", reason="the Ray tests need ray (crates/py/requirements-test.txt)")
 import impadm.ray as iray  # noqa: E402
 
-from conftest import ROOT  # noqa: E402
 from test_train import CONFIG  # noqa: E402
 from test_train_session import same_training  # noqa: E402
 
+ROOT = pathlib.Path(__file__).resolve().parents[3]
 RAY = str(pathlib.Path(sys.executable).with_name("ray"))
 TIMEOUT = 120  # seconds for one `ray start` / `ray stop`
 # Ray 2.61 authenticates its nodes and drivers with a token by default: one for this cluster,
