@@ -185,13 +185,23 @@ def test_a_worker_killed_mid_sweep_changes_nothing(cluster, tmp_path):
 
 
 def test_without_retries_the_same_kill_fails_the_sweep(cluster):
-    """The control: the kill above does hit a running chunk, and the retry is what saves it."""
-    def run():
-        with pytest.raises(ray.exceptions.WorkerCrashedError):
-            iray.sweep(SCENARIO, GRID, set=LONG, chunks=15, max_retries=0)
+    """The control: the kill above does hit a running chunk, and the retry is what saves it.
+    (A kill can land just after a chunk ended; then the sweep succeeds, and it is tried again,
+    at most three times.)"""
+    outcomes = []
+    for _ in range(3):
+        def run():
+            try:
+                iray.sweep(SCENARIO, GRID, set=LONG, chunks=15, max_retries=0)
+                return "finished"
+            except ray.exceptions.WorkerCrashedError:
+                return "crashed"
 
-    killed, _ = _kill_one_task_worker(run)
-    assert killed
+        killed, outcome = _kill_one_task_worker(run)
+        outcomes.append((bool(killed), outcome))
+        if killed and outcome == "crashed":
+            break
+    assert outcomes[-1] == (True, "crashed"), outcomes
 
 
 def test_training_equals_local_training_and_resumes(cluster, tmp_path):
