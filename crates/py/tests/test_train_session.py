@@ -95,3 +95,27 @@ def test_the_sessions_resolved_config_gives_the_same_fitness_normalised():
     local = impadm.train(cfg, seed=2)
     s = impadm.TrainSession(cfg, seed=2)
     same_training(local, drive(s, [impadm.FitnessEvaluator(s.config)]).result())
+
+
+CMAES = CONFIG.replace('kind = "ga"\npopulation = 12\nmax_generations = 4',
+                       'kind = "cmaes"\npopulation = 8\nmax_generations = 5')
+TWO_STAGE = CONFIG + """
+[refine]
+relative = 0.15
+absolute = 2.0
+[refine.optimizer]
+kind = "cmaes"
+population = 6
+max_generations = 3
+"""
+
+
+@pytest.mark.parametrize("config", [CMAES, TWO_STAGE], ids=["cmaes", "ga-then-cmaes"])
+def test_ask_tell_equals_train_for_cmaes_and_two_stages(config):
+    assert "cmaes" in config
+    local = impadm.train(config, seed=4)
+    s = drive(impadm.TrainSession(config, seed=4),
+              [impadm.FitnessEvaluator(config), impadm.FitnessEvaluator(config)])
+    same_training(local, s.result())
+    if config is TWO_STAGE:
+        assert set(local["log"]["stage"].tolist()) == {0, 1}
