@@ -4,13 +4,15 @@
 
 use crate::input::{self, type_name};
 use crate::{ControlError, ScenarioError};
-use impadm::arm::{ArmIo, ArmKinematics, ArmLaws, ArmPlant, ArmSetpoint, Wall};
+use impadm::arm::{ArmIo, ArmKinematics, ArmLaws, ArmPlant, ArmSetpoint, ArmTarget, Wall};
 use impadm::control::{AnyController, ControlError as CoreControlError, Controller as _, Phase};
 use impadm::error::FaultReason;
 use impadm::mass::{MassIo, MassKinematics, MassLaws, MassPlant, MassSetpoint};
 use impadm::plant::{Command, Input, IoCommand, Plant};
 use impadm::policy::Policy;
 use impadm::profile::{CommandProfile, Ref1};
+use impadm::safety::{FaultKind, Guarded, SafetyFault, guarded};
+use impadm::target::TargetImpedance;
 use impadm_scenario::Setup;
 use nalgebra::{Vector2, Vector4};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
@@ -21,12 +23,12 @@ use pyo3::types::PyDict;
 #[allow(clippy::large_enum_variant)] // one per Python object
 enum Inner {
     Mass {
-        controller: AnyController<MassLaws, MassIo>,
+        controller: Guarded<MassLaws, MassIo, AnyController<MassLaws, MassIo>>,
         plant: MassPlant,
         command: CommandProfile,
     },
     Arm {
-        controller: AnyController<ArmLaws, ArmIo>,
+        controller: Guarded<ArmLaws, ArmIo, AnyController<ArmLaws, ArmIo>>,
         plant: ArmPlant,
         command: CommandProfile,
         wall: Wall,
@@ -44,9 +46,17 @@ enum Inner {
 /// kinematics and the MEASURED force (apply your sensor's delay and noise yourself); it returns
 /// a Command, which the drive applies over the sample: `drive(cmd, t, t_k, position, velocity)`
 /// gives the drive's force/torque at any time t inside it (the core's effort function).
+///
+/// With the scenario's `[safety]` (docs/MODEL.md §17) the controller runs inside the safety
+/// layer: `update` then takes NaN or infinite measurements (a fault, not an exception), and
+/// `force_time` for a stale-force check; `fault`, `clear_fault()` and `activity` report on it.
+/// `retarget(...)` changes the desired impedance without a bump, guarded or not.
 #[pyclass(module = "impadm._impadm")]
 pub struct Controller {
     inner: Inner,
+    /// Whether the scenario's `[safety]` turns a guard on (else `update` runs the controller
+    /// itself, and a bad input or a control error is an exception).
+    guarded: bool,
     #[pyo3(get)]
     name: String,
     #[pyo3(get)]
@@ -177,6 +187,11 @@ impl PyCommand {
 
 /// A finite float argument `name` of `method`.
 fn scalar(v: &Bound<'_, PyAny>, method: &str, name: &str, plant: &str) -> PyResult<f64> {
+    finite(scalar_any(v, method, name, plant)?, method, name)
+}
+
+/// A float argument `name` of `method`, finite or not (for the safety layer to judge).
+fn scalar_any(v: &Bound<'_, PyAny>, method: &str, name: &str, plant: &str) -> PyResult<f64> {
     let x: f64 = v.extract().map_err(|_| {
         PyTypeError::new_err(format!(
             "{method}: {name} must be a float for the {plant} plant, got {} {}",
@@ -184,7 +199,7 @@ fn scalar(v: &Bound<'_, PyAny>, method: &str, name: &str, plant: &str) -> PyResu
             v.repr().map_or_else(|_| "?".into(), |r| r.to_string())
         ))
     })?;
-    finite(x, method, name)
+    Ok(x)
 }
 
 fn finite(x: f64, method: &str, name: &str) -> PyResult<f64> {
@@ -199,6 +214,15 @@ fn finite(x: f64, method: &str, name: &str) -> PyResult<f64> {
 
 /// A 2-vector argument `name`: any sequence or ndarray of two finite floats.
 fn pair(v: &Bound<'_, PyAny>, method: &str, name: &str, what: &str) -> PyResult<Vector2<f64>> {
+    let p = pair_any(v, method, name, what)?;
+    Ok(Vector2::new(
+        finite(p[0], method, &format!("{name}[0]"))?,
+        finite(p[1], method, &format!("{name}[1]"))?,
+    ))
+}
+
+/// A 2-vector argument `name`, finite or not (for the safety layer to judge).
+fn pair_any(v: &Bound<'_, PyAny>, method: &str, name: &str, what: &str) -> PyResult<Vector2<f64>> {
     // An ndarray's elements are read by copy (no borrow bookkeeping, no allocation).
     let got = if let Ok(a) = v.cast::<PyArray1<f64>>() {
         let n = PyUntypedArrayMethods::len(a);
@@ -223,10 +247,7 @@ fn pair(v: &Bound<'_, PyAny>, method: &str, name: &str, what: &str) -> PyResult<
         }))
     };
     match got {
-        Ok([a, b]) => Ok(Vector2::new(
-            finite(a, method, &format!("{name}[0]"))?,
-            finite(b, method, &format!("{name}[1]"))?,
-        )),
+        Ok([a, b]) => Ok(Vector2::new(a, b)),
         Err(g) => Err(PyValueError::new_err(format!(
             "{method}: {name} must be {what} (2 floats, a sequence or ndarray of shape (2,)) for \
              the arm plant, got {g}"
@@ -246,7 +267,12 @@ fn control_error(e: CoreControlError, t: f64) -> PyErr {
 }
 
 /// The reference `(x0, v0, a0)` given to `update`, or the scenario's command at `t`.
-fn reference(r: Option<&Bound<'_, PyAny>>, command: &CommandProfile, t: f64) -> PyResult<Ref1> {
+fn reference(
+    r: Option<&Bound<'_, PyAny>>,
+    command: &CommandProfile,
+    t: f64,
+    allow_nan: bool,
+) -> PyResult<Ref1> {
     let Some(r) = r.filter(|r| !r.is_none()) else {
         return Ok(command.eval(t));
     };
@@ -258,11 +284,28 @@ fn reference(r: Option<&Bound<'_, PyAny>>, command: &CommandProfile, t: f64) -> 
             r.repr().map_or_else(|_| "?".into(), |s| s.to_string())
         ))
     })?;
+    if allow_nan {
+        return Ok(Ref1 { pos, vel, acc });
+    }
     Ok(Ref1 {
         pos: finite(pos, "update", "reference[0]")?,
         vel: finite(vel, "update", "reference[1]")?,
         acc: finite(acc, "update", "reference[2]")?,
     })
+}
+
+fn fault_dict<'py>(py: Python<'py>, f: &SafetyFault) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("kind", f.kind.name())?;
+    d.set_item("time", f.time)?;
+    d.set_item(
+        "age",
+        match f.kind {
+            FaultKind::Stale(a) => a,
+            _ => 0.0,
+        },
+    )?;
+    Ok(d)
 }
 
 fn policy_of<L, I>(c: &AnyController<L, I>) -> Option<&Policy>
@@ -293,12 +336,21 @@ impl Controller {
         let run = &scenario.runs[i];
         let invalid =
             |e: impadm::ParamError| ScenarioError::new_err(format!("run \"{}\": {e}", run.name));
+        let any_guard = match &run.setup {
+            Setup::Mass(s) => !s.safety.is_off(),
+            Setup::Arm(s) => !s.safety.is_off(),
+        };
         let (inner, sample_period) = match &run.setup {
             Setup::Mass(s) => {
                 s.validate().map_err(invalid)?;
-                let controller =
-                    AnyController::new(s.laws(), &run.controller, &s.sim.timing, "x, ẋ, F̃")
-                        .map_err(invalid)?;
+                let controller = guarded(
+                    s.laws(),
+                    &run.controller,
+                    &s.sim.timing,
+                    "x, ẋ, F̃",
+                    &s.safety,
+                )
+                .map_err(invalid)?;
                 let inner = Inner::Mass {
                     controller,
                     plant: s.plant(),
@@ -308,11 +360,12 @@ impl Controller {
             }
             Setup::Arm(s) => {
                 s.validate().map_err(invalid)?;
-                let controller = AnyController::new(
+                let controller = guarded(
                     s.laws(),
                     &run.controller,
                     &s.sim.timing,
                     "x, ẋ, F_x, y, ẏ, F_y",
+                    &s.safety,
                 )
                 .map_err(invalid)?;
                 let inner = Inner::Arm {
@@ -326,6 +379,7 @@ impl Controller {
         };
         Ok(Self {
             inner,
+            guarded: any_guard,
             name: run.name.clone(),
             sample_period,
         })
@@ -348,14 +402,19 @@ impl Controller {
         }
     }
 
-    /// update(t, position, velocity, force, reference=None) -> Command
+    /// update(t, position, velocity, force, reference=None, *, force_time=None) -> Command
     ///
     /// One sample: the measured kinematics and the MEASURED contact force at t (the caller
     /// applies the sensor's delay and noise). Mass: position x (m), velocity ẋ (m/s), force F̃
     /// (N) as floats. Arm: position q (rad), velocity q̇ (rad/s), force (F_x, F_y) (N, base
     /// frame), each any sequence or ndarray of 2 floats. `reference` is None (the scenario's
     /// command x_0, ẋ_0, ẍ_0 at t) or a tuple (x0, v0, a0) along the wall normal.
-    #[pyo3(signature = (t, position, velocity, force, reference=None))]
+    ///
+    /// Without a `[safety]` guard a non-finite input is a ValueError and a control error (the
+    /// arm's set-point unreachable or singular) a ControlError. With one, both are faults of the
+    /// safety layer: the command is then the fallback's, and `fault` says what happened;
+    /// `force_time` (default t) is when the force was measured, for `stale_after`.
+    #[pyo3(signature = (t, position, velocity, force, reference=None, *, force_time=None))]
     fn update(
         &mut self,
         t: f64,
@@ -363,24 +422,36 @@ impl Controller {
         velocity: &Bound<'_, PyAny>,
         force: &Bound<'_, PyAny>,
         reference: Option<&Bound<'_, PyAny>>,
+        force_time: Option<f64>,
     ) -> PyResult<PyCommand> {
         let t = finite(t, "update", "t")?;
+        let g = self.guarded;
+        let stamp = force_time.unwrap_or(t);
         let cmd = match &mut self.inner {
             Inner::Mass {
                 controller,
                 command,
                 ..
             } => {
+                let read = if g { scalar_any } else { scalar };
                 let input = Input {
                     t,
                     kin: MassKinematics {
-                        x: scalar(position, "update", "position", "mass")?,
-                        v: scalar(velocity, "update", "velocity", "mass")?,
+                        x: read(position, "update", "position", "mass")?,
+                        v: read(velocity, "update", "velocity", "mass")?,
                     },
-                    force: scalar(force, "update", "force", "mass")?,
-                    reference: self::reference(reference, command, t)?,
+                    force: read(force, "update", "force", "mass")?,
+                    reference: self::reference(reference, command, t, g)?,
                 };
-                Cmd::Mass(controller.update(&input).map_err(|e| control_error(e, t))?)
+                Cmd::Mass(
+                    if g {
+                        controller.update_stamped(&input, stamp)
+                    } else {
+                        controller.advance_retarget(t);
+                        controller.inner_mut().update(&input)
+                    }
+                    .map_err(|e| control_error(e, t))?,
+                )
             }
             Inner::Arm {
                 controller,
@@ -388,19 +459,121 @@ impl Controller {
                 command,
                 ..
             } => {
+                let read = if g { pair_any } else { pair };
                 let input = Input {
                     t,
                     kin: ArmKinematics {
-                        q: pair(position, "update", "position", "q")?,
-                        q_dot: pair(velocity, "update", "velocity", "q̇")?,
+                        q: read(position, "update", "position", "q")?,
+                        q_dot: read(velocity, "update", "velocity", "q̇")?,
                     },
-                    force: pair(force, "update", "force", "(F_x, F_y)")?,
-                    reference: plant.reference(self::reference(reference, command, t)?),
+                    force: read(force, "update", "force", "(F_x, F_y)")?,
+                    reference: plant.reference(self::reference(reference, command, t, g)?),
                 };
-                Cmd::Arm(controller.update(&input).map_err(|e| control_error(e, t))?)
+                Cmd::Arm(
+                    if g {
+                        controller.update_stamped(&input, stamp)
+                    } else {
+                        controller.advance_retarget(t);
+                        controller.inner_mut().update(&input)
+                    }
+                    .map_err(|e| control_error(e, t))?,
+                )
             }
         };
         Ok(PyCommand { cmd })
+    }
+
+    /// The safety layer's latched fault as a dict (`kind`: "kinematics", "force", "reference",
+    /// "stale", "control" or "command"; `time` (s); `age` (s, for "stale", else 0.0)), or None.
+    #[getter]
+    fn fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let f = match &self.inner {
+            Inner::Mass { controller, .. } => controller.fault(),
+            Inner::Arm { controller, .. } => controller.fault(),
+        };
+        f.map(|f| fault_dict(py, &f)).transpose()
+    }
+
+    /// clear_fault() -> dict | None
+    ///
+    /// Clears a latched fault (the controller restarts, reset, from the next measurements) and
+    /// returns it; None if there was none.
+    fn clear_fault<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let f = match &mut self.inner {
+            Inner::Mass { controller, .. } => controller.clear_fault(),
+            Inner::Arm { controller, .. } => controller.clear_fault(),
+        };
+        f.map(|f| fault_dict(py, &f)).transpose()
+    }
+
+    /// How often each guard acted since the last reset: a dict of `saturated`, `rate_limited`,
+    /// `faults`, `fallback` (samples commanded by the fallback) and `recoveries`.
+    #[getter]
+    fn activity<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let a = match &self.inner {
+            Inner::Mass { controller, .. } => controller.activity(),
+            Inner::Arm { controller, .. } => controller.activity(),
+        };
+        let d = PyDict::new(py);
+        d.set_item("saturated", a.saturated)?;
+        d.set_item("rate_limited", a.rate_limited)?;
+        d.set_item("faults", a.faults)?;
+        d.set_item("fallback", a.fallback)?;
+        d.set_item("recoveries", a.recoveries)?;
+        Ok(d)
+    }
+
+    /// Whether the scenario's `[safety]` turns a guard on.
+    #[getter]
+    fn guarded(&self) -> bool {
+        self.guarded
+    }
+
+    /// retarget(inertia, damping, stiffness, *, tangential=None)
+    ///
+    /// Changes the desired impedance M_d (kg), D_d (N s/m), K_d (N/m) without a bump: from the
+    /// next update the parameters move linearly to these over the scenario's
+    /// `safety.retarget_time` (0.1 s by default). For the arm they are the normal axis's;
+    /// `tangential` is an optional (M_d, D_d, K_d) for the tangent (default: unchanged). A
+    /// parameter that is not positive and finite is a ValueError naming it.
+    #[pyo3(signature = (inertia, damping, stiffness, *, tangential=None))]
+    fn retarget(
+        &mut self,
+        inertia: f64,
+        damping: f64,
+        stiffness: f64,
+        tangential: Option<(f64, f64, f64)>,
+    ) -> PyResult<()> {
+        let t = TargetImpedance {
+            inertia,
+            damping,
+            stiffness,
+        };
+        let bad = |e: impadm::ParamError| PyValueError::new_err(format!("retarget: {e}"));
+        match &mut self.inner {
+            Inner::Mass { controller, .. } => {
+                if tangential.is_some() {
+                    return Err(PyValueError::new_err(
+                        "retarget: tangential is for the arm plant; the mass has one axis",
+                    ));
+                }
+                controller.retarget(t).map_err(bad)
+            }
+            Inner::Arm { controller, .. } => {
+                let now = controller.target();
+                let tangential = tangential.map_or(now.tangential, |(m, d, k)| TargetImpedance {
+                    inertia: m,
+                    damping: d,
+                    stiffness: k,
+                });
+                controller
+                    .retarget(ArmTarget {
+                        normal: t,
+                        tangential,
+                    })
+                    .map_err(bad)
+            }
+        }
     }
 
     /// drive(cmd, t, t_k, position, velocity) -> float | ndarray
@@ -474,8 +647,8 @@ impl Controller {
     #[getter]
     fn estimate<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let policy = match &self.inner {
-            Inner::Mass { controller, .. } => policy_of(controller),
-            Inner::Arm { controller, .. } => policy_of(controller),
+            Inner::Mass { controller, .. } => policy_of(controller.inner()),
+            Inner::Arm { controller, .. } => policy_of(controller.inner()),
         };
         let Some(e) = policy.and_then(Policy::estimate) else {
             return Ok(None);

@@ -2,9 +2,10 @@
 
 use crate::input;
 use impadm::arm::ArmPlant;
-use impadm::control::{AnyController, Phase, SwitchedLaws};
+use impadm::control::{AnyController, Controller, Phase, SwitchedLaws};
 use impadm::mass::MassPlant;
 use impadm::plant::{Interface, Plant};
+use impadm::safety::{GuardSignals, Guarded, Retarget, SafetyParams, guarded};
 use impadm::sim::{Observer, Outcome, Sample, SimConfig, Simulation, Task};
 use impadm_scenario::{Run, Setup};
 use nalgebra::Vector2;
@@ -226,7 +227,10 @@ impl<'a, 'py> Progress<'a, 'py> {
     }
 }
 
-/// Runs the simulator sample by sample with the GIL released, in chunks of [`CHUNK`] samples.
+/// Runs the simulator sample by sample with the GIL released, in chunks of [`CHUNK`] samples,
+/// with the run's controller inside the safety layer when its `[safety]` turns a guard on (as
+/// the CLI's `simulate` does).
+#[allow(clippy::too_many_arguments)] // the pieces of one run, passed once
 fn run_chunked<P, L>(
     plant: &P,
     laws: L,
@@ -234,6 +238,37 @@ fn run_chunked<P, L>(
     sim: &SimConfig,
     task: &Task,
     inputs: &str,
+    safety: &SafetyParams,
+    progress: &mut Progress<'_, '_>,
+) -> PyResult<(Outcome, Recorder)>
+where
+    P: Plant,
+    P::State: AsRef<[f64]>,
+    P::Io: GuardSignals,
+    <P::Io as Interface>::Force: Components,
+    <P::Io as Interface>::Effort: Components,
+    L: SwitchedLaws<P::Io> + Retarget + Clone,
+    for<'s> Simulation<'s, P, AnyController<L, P::Io>>: Send,
+    for<'s> Simulation<'s, P, Guarded<L, P::Io, AnyController<L, P::Io>>>: Send,
+{
+    let invalid =
+        |e: impadm::ParamError| crate::ScenarioError::new_err(format!("run \"{}\": {e}", run.name));
+    if safety.is_off() {
+        let mut c =
+            AnyController::new(laws, &run.controller, &sim.timing, inputs).map_err(invalid)?;
+        step_chunked(plant, &mut c, sim, task, progress)
+    } else {
+        let mut c = guarded(laws, &run.controller, &sim.timing, inputs, safety).map_err(invalid)?;
+        step_chunked(plant, &mut c, sim, task, progress)
+    }
+}
+
+/// The simulation of `controller`, in chunks without the GIL.
+fn step_chunked<P, C>(
+    plant: &P,
+    controller: &mut C,
+    sim: &SimConfig,
+    task: &Task,
     progress: &mut Progress<'_, '_>,
 ) -> PyResult<(Outcome, Recorder)>
 where
@@ -241,13 +276,11 @@ where
     P::State: AsRef<[f64]>,
     <P::Io as Interface>::Force: Components,
     <P::Io as Interface>::Effort: Components,
-    L: SwitchedLaws<P::Io>,
-    for<'s> Simulation<'s, P, AnyController<L, P::Io>>: Send,
+    C: Controller<P::Io>,
+    for<'s> Simulation<'s, P, C>: Send,
 {
-    let mut controller = AnyController::new(laws, &run.controller, &sim.timing, inputs)
-        .map_err(|e| crate::ScenarioError::new_err(format!("run \"{}\": {e}", run.name)))?;
     let mut rec = Recorder::default();
-    let mut simulation = Simulation::new(plant, &mut controller, task, sim);
+    let mut simulation = Simulation::new(plant, controller, task, sim);
     while !simulation.is_done() {
         let steps = progress.py.detach(|| {
             let mut k = 0;
@@ -281,6 +314,7 @@ pub fn simulate_run(
                 &s.sim,
                 &s.task(),
                 "x, ẋ, F̃",
+                &s.safety,
                 progress,
             )?;
             result(py, run, o, rec, "mass", 1, 2)
@@ -295,6 +329,7 @@ pub fn simulate_run(
                 &s.sim,
                 &s.task(),
                 "x, ẋ, F_x, y, ẏ, F_y",
+                &s.safety,
                 progress,
             )?;
             result(py, run, o, rec, "arm", 2, 4)

@@ -30,6 +30,9 @@ def read_trace(path):
         ("scenarios/fig3_3_arm_ke1400.toml", []),
         ("scenarios/estimate_mass.toml", ["duration=0.3"]),
         ("scenarios/fig6_10_mass_piecewise.toml", []),
+        # The safety layer: a NaN force burst, unguarded and guarded (NaN traces compare equal).
+        ("scenarios/safety_mass_glitch.toml", []),
+        ("scenarios/safety_arm_glitch.toml", []),
     ],
 )
 def test_simulate_gives_the_cli_numbers_bit_for_bit(cli, root, tmp_path, scenario, sets):

@@ -184,9 +184,15 @@ where
         self.inner.laws_mut().set_target(t);
     }
 
-    /// Advances a desired-impedance change to time `t`.
+    /// Whether a desired-impedance change is in progress.
+    pub fn retargeting(&self) -> bool {
+        self.ramp.is_some()
+    }
+
+    /// Advances a desired-impedance change to sample time `t` (every update does this first;
+    /// for a caller that runs the wrapped controller directly, [`Guarded::inner_mut`]).
     #[inline]
-    fn advance_ramp(&mut self, t: f64) {
+    pub fn advance_retarget(&mut self, t: f64) {
         let Some(mut r) = self.ramp else { return };
         let start = *r.start.get_or_insert(t);
         let d = self.params.retarget_time;
@@ -238,7 +244,7 @@ where
     #[inline]
     fn guard(&mut self, input: &IoInput<I>, force_time: f64) -> IoCommand<I> {
         let t = input.t;
-        self.advance_ramp(t);
+        self.advance_retarget(t);
         let bad = self.check(input, force_time);
         // Each input that passes its own check is remembered as the last good one.
         let kin_ok = I::kinematics_finite(&input.kin);

@@ -262,6 +262,8 @@ class Controller:
         velocity: float,
         force: float,
         reference: Optional[Tuple[float, float, float]] = None,
+        *,
+        force_time: Optional[float] = None,
     ) -> Command: ...
     @overload
     def update(
@@ -271,6 +273,8 @@ class Controller:
         velocity: Vector2,
         force: Vector2,
         reference: Optional[Tuple[float, float, float]] = None,
+        *,
+        force_time: Optional[float] = None,
     ) -> Command: ...
     @overload
     def drive(self, cmd: Command, t: float, t_k: float, position: float, velocity: float) -> float: ...
@@ -288,3 +292,18 @@ class Controller:
     def contact_point(self) -> Union[float, FloatArray]: ...
     @property
     def normal(self) -> Union[float, FloatArray]: ...
+    @property
+    def guarded(self) -> bool: ...
+    @property
+    def fault(self) -> Optional[dict[str, Union[str, float]]]: ...
+    def clear_fault(self) -> Optional[dict[str, Union[str, float]]]: ...
+    @property
+    def activity(self) -> dict[str, int]: ...
+    def retarget(
+        self,
+        inertia: float,
+        damping: float,
+        stiffness: float,
+        *,
+        tangential: Optional[Tuple[float, float, float]] = None,
+    ) -> None: ...
