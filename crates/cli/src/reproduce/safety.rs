@@ -451,6 +451,7 @@ fn stale(s: &mut Section, ctx: &Ctx, seeds: &[u64]) -> Result<()> {
 fn guards_act(ctx: &Ctx, s: &mut Section) -> Result<()> {
     let mut rows = Vec::new();
     let mut holds = Vec::new();
+    let mut facts = Vec::new();
     // Effort saturation: impedance at 1300 N/m, the limit half the free peak.
     let mut m = MassSetup::nominal(1300.0);
     m.sim.seed = 1001;
@@ -476,6 +477,12 @@ fn guards_act(ctx: &Ctx, s: &mut Section) -> Result<()> {
     )?;
     let (lim, _, lim_out) = commands(&m, &mut g);
     holds.push(peak_effort(&lim) <= limit && g.activity().saturated > 0);
+    facts.push(format!(
+        "peak effort {:.2} N with the limit {limit:.2} N ({} samples saturated): {}",
+        peak_effort(&lim),
+        g.activity().saturated,
+        yes(holds[0])
+    ));
     rows.push(vec![
         "effort_limit".into(),
         "impedance, 1300 N/m".into(),
@@ -564,6 +571,12 @@ fn guards_act(ctx: &Ctx, s: &mut Section) -> Result<()> {
             .fold(0.0_f64, |a, w| a.max((w[1] - w[0]).abs()))
     };
     holds.push(jump(&d_lim) <= step + 1e-12 && jump(&d_free) > step);
+    facts.push(format!(
+        "largest |Δn| per period {:.2} with the bound {step} (the network alone {:.2}): {}",
+        jump(&d_lim),
+        jump(&d_free),
+        yes(holds[2])
+    ));
     rows.push(vec![
         "duty_step_limit".into(),
         "the trained network, 2100 N/m".into(),
@@ -609,6 +622,10 @@ fn guards_act(ctx: &Ctx, s: &mut Section) -> Result<()> {
     };
     let (instant, ramped) = (bump(0.0)?, bump(0.1)?);
     holds.push(instant > 10.0 * ramped);
+    facts.push(format!(
+        "largest effort change per sample at the K_d change {ramped:.3} N ramped vs {instant:.2} N at once: {}",
+        yes(holds[3])
+    ));
     rows.push(vec![
         "retarget_time".into(),
         "impedance, 1300 N/m; K_d 100 → 400 N/m at 0.5 s".into(),
@@ -635,7 +652,7 @@ fn guards_act(ctx: &Ctx, s: &mut Section) -> Result<()> {
     s.claims.push(claim(
         "Each guard bounds what it promises and acts: efforts stay within effort_limit, the set-point within its speed bound, the duty's change per period within duty_step_limit (the network alone jumps further), and a change of K_d while running moves the effort at least 10× less per sample than an instantaneous change.",
         ISSUE,
-        format!("effort {}, set-point speed {}, duty {}, retarget {}", yes(holds[0]), yes(holds[1]), yes(holds[2]), yes(holds[3])),
+        facts.join("; "),
         holds.iter().all(|&h| h),
     ));
     Ok(())
