@@ -501,3 +501,38 @@ fn bad_safety_parameters_name_their_field() {
     });
     assert_eq!(s.validate().unwrap_err().field, "sensor.glitch.duration");
 }
+
+#[test]
+fn the_arms_linearised_map_carries_the_filter_and_simulation_agrees() {
+    use impadm::stability::arm_period_map;
+    let mut s = ArmSetup::nominal(3200.0);
+    s.friction.coulomb = 0.0;
+    s.sim.sensor.noise = 0.0;
+    let mut f = s.clone();
+    f.safety.force_filter = Some(10.0);
+    let m = arm_period_map(&f, 0.5).unwrap();
+    assert_eq!(m.map.layout.filter, 2);
+    assert_eq!(
+        m.map.labels[m.map.labels.len() - 2..],
+        ["filter[0]", "filter[1]"]
+    );
+    let rho = |x: &ArmSetup, n: f64| arm_period_map(x, n).unwrap().spectral_radius();
+    let pick = (0..=10)
+        .map(|i| f64::from(i) / 10.0)
+        .find(|&n| rho(&s, n) < 0.99 && rho(&f, n) > 1.01)
+        .expect("a duty the filter makes unstable on the arm");
+    eprintln!(
+        "arm, n = {pick}: rho {:.4} without the filter, {:.4} with it",
+        rho(&s, pick),
+        rho(&f, pick)
+    );
+    let (mut a, mut b) = (s.clone(), f.clone());
+    a.sim.samples = 3000;
+    b.sim.samples = 3000;
+    let (oa, ob) = (
+        a.run_spec(&spec(pick), &mut ()).unwrap(),
+        b.run_spec(&spec(pick), &mut ()).unwrap(),
+    );
+    assert_eq!(oa.label, RunLabel::Converged, "n = {pick}");
+    assert_ne!(ob.label, RunLabel::Converged, "n = {pick}");
+}

@@ -11,7 +11,7 @@
 //!    unreachable or singular set-point) or a non-finite command from it.
 //! 2. **Force filter** (optional): a first-order low-pass ([`LowPass`]) at cutoff `f_c` on the
 //!    measured force before the controller sees it. Its state is a state of the closed loop, and
-//!    the exact stability maps carry it ([`crate::stability`]).
+//!    the stability maps carry it ([`crate::stability`]), the 1-DOF exact and the arm's linearised.
 //! 3. **The controller**, or while a fault is latched the **fallback**: the impedance law of the
 //!    same laws with each bad input replaced by its last good value (a held, compliant command:
 //!    the robot keeps the impedance it was given instead of acting on garbage). The fault clears

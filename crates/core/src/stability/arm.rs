@@ -99,7 +99,7 @@ impl ArmCoordinates {
     /// The dimension.
     pub fn dim(&self) -> usize {
         let l = &self.layout;
-        l.plant + self.per_force() * l.history + l.admittance + l.effort
+        l.plant + self.per_force() * l.history + l.admittance + l.effort + l.filter
     }
 
     /// The simulator's state vector `z` (length `layout.dim()`) of coordinates `w`.
@@ -158,6 +158,8 @@ impl ArmCoordinates {
             s.extend([1.0, 1.0, 1.0 / t, 1.0 / t]);
         }
         s.extend(std::iter::repeat_n(1.0 / (t * t), l.effort));
+        // The safety layer's filtered force, a force like the delay line's samples.
+        s.extend(std::iter::repeat_n(1.0 / (t * t), l.filter));
         s
     }
 
@@ -224,29 +226,44 @@ pub fn arm_period_map_with(
         ));
     }
     let lin = linear_setup(setup)?;
-    if let Some(fc) = lin.safety.force_filter {
-        return Err(ParamError::new(
-            "safety.force_filter",
-            fc,
-            "is not part of the arm's stability analysis yet (the 1-DOF map includes it): \
-             remove it for the arm's map",
-        ));
+    let c = Hybrid::for_timing(lin.laws(), FixedDuty(duty), &lin.sim.timing);
+    // The safety layer's force filter is linear and carries state (two components: the map
+    // keeps both, the tangential one decays on its own); the other guards are left out.
+    let safety = lin.safety.linear_part();
+    if safety.is_off() {
+        let mut c = c;
+        arm_map_of(&lin, &mut c, duty, opts)
+    } else {
+        let mut c = crate::safety::Guarded::new(lin.laws(), c, safety);
+        arm_map_of(&lin, &mut c, duty, opts)
     }
+}
+
+/// The arm's period map of `c` (a hybrid at `duty`, perhaps in the safety layer) on the
+/// linear setup `lin`.
+fn arm_map_of<C>(
+    lin: &ArmSetup,
+    c: &mut C,
+    duty: f64,
+    opts: &LinearisationOptions,
+) -> Result<ArmPeriodMap, ParamError>
+where
+    C: super::state::Probe<crate::arm::ArmIo, Laws = crate::arm::ArmLaws>,
+{
     let timing = lin.sim.timing;
     let period = timing.period_samples;
     let adm = quantize(duty, period);
     let plant = lin.plant();
     let task = lin.task();
-    let mut c = Hybrid::for_timing(lin.laws(), FixedDuty(duty), &lin.sim.timing);
     // Averaged control carries its admittance model across every boundary unless n = 0.
     let carried = adm == period || (timing.mixing == crate::control::Mixing::Average && adm > 0);
-    let layout = boundary_layout(&plant, &mut c, &task, &lin.sim, carried);
+    let layout = boundary_layout(&plant, &mut *c, &task, &lin.sim, carried);
     let steps_per_period = period as usize * timing.substeps as usize;
     let coords = ArmCoordinates::new(layout, plant.wall().normal(), steps_per_period);
     // The initial configuration at rest, as the simulator holds it at t = 0.
     let mut z = vec![0.0; layout.dim()];
     read_state(
-        &Simulation::new(&plant, &mut c, &task, &lin.sim),
+        &Simulation::new(&plant, &mut *c, &task, &lin.sim),
         &layout,
         &mut z,
     );
@@ -276,7 +293,7 @@ pub fn arm_period_map_with(
     let mut z_out = vec![0.0; layout.dim()];
     let mut f = |w: &[f64], out: &mut [f64]| {
         coords.embed(w, &mut z);
-        run_period(&plant, &mut c, &task, &lin.sim, &layout, &z, &mut z_out);
+        run_period(&plant, &mut *c, &task, &lin.sim, &layout, &z, &mut z_out);
         coords.project(&z_out, out);
     };
     let fp = fixed_point(&mut f, &w0, &scales, opts);
