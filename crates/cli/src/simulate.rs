@@ -42,6 +42,8 @@ pub struct RunResult {
     pub controller: ControllerSpec,
     pub outcome: Outcome,
     pub trace: Trace,
+    /// What the safety layer did, for a run with `[safety]` guards on.
+    pub safety: Option<impadm::safety::GuardRecord>,
 }
 
 /// Reads and resolves a scenario file with overrides.
@@ -72,7 +74,7 @@ pub fn run_all(
     for run in &scenario.runs {
         let ctx = || format!("run \"{}\"", run.name);
         bar.set_message(run.name.clone());
-        let (outcome, trace) = match &run.setup {
+        let (outcome, safety, trace) = match &run.setup {
             Setup::Mass(setup) => {
                 let sink = Sink::new(
                     &MASS_COLUMNS,
@@ -82,10 +84,10 @@ pub fn run_all(
                     bar,
                 )?;
                 let mut rec = MassRecorder(sink);
-                let outcome = setup
-                    .run_spec(&run.controller, &mut rec)
+                let (outcome, safety) = setup
+                    .run_spec_record(&run.controller, &mut rec)
                     .with_context(ctx)?;
-                (outcome, rec.0.finish()?)
+                (outcome, safety, rec.0.finish()?)
             }
             Setup::Arm(setup) => {
                 let sink = Sink::new(
@@ -96,10 +98,10 @@ pub fn run_all(
                     bar,
                 )?;
                 let mut rec = ArmRecorder::new(setup, sink);
-                let outcome = setup
-                    .run_spec(&run.controller, &mut rec)
+                let (outcome, safety) = setup
+                    .run_spec_record(&run.controller, &mut rec)
                     .with_context(ctx)?;
-                (outcome, rec.sink.finish()?)
+                (outcome, safety, rec.sink.finish()?)
             }
         };
         results.push(RunResult {
@@ -107,6 +109,7 @@ pub fn run_all(
             controller: run.controller.clone(),
             outcome,
             trace,
+            safety,
         });
     }
     if let Some(c) = csv {
@@ -305,6 +308,56 @@ struct RunSummary {
     max_abs_error: f64,
     final_error: f64,
     samples: usize,
+    /// What the safety layer did (runs with `[safety]` guards on only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    safety: Option<SafetySummary>,
+}
+
+/// The safety layer's record of a run (MODEL §17).
+#[derive(serde::Serialize)]
+struct SafetySummary {
+    /// Faults latched.
+    faults: u64,
+    /// Faults cleared (by `recover_after`).
+    recoveries: u64,
+    /// Samples commanded by the fallback.
+    fallback_samples: u64,
+    /// Samples whose effort was saturated.
+    saturated_samples: u64,
+    /// Samples whose set-point was rate-limited.
+    rate_limited_samples: u64,
+    /// The most recent fault: `kind`, `time` (s) and, for a stale force, its `age` (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    last_fault: Option<FaultSummary>,
+}
+
+#[derive(serde::Serialize)]
+struct FaultSummary {
+    kind: &'static str,
+    time: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    age: Option<f64>,
+}
+
+impl SafetySummary {
+    fn of(r: &impadm::safety::GuardRecord) -> Self {
+        let a = r.activity;
+        Self {
+            faults: a.faults,
+            recoveries: a.recoveries,
+            fallback_samples: a.fallback,
+            saturated_samples: a.saturated,
+            rate_limited_samples: a.rate_limited,
+            last_fault: r.last_fault.map(|f| FaultSummary {
+                kind: f.kind.name(),
+                time: f.time,
+                age: match f.kind {
+                    impadm::safety::FaultKind::Stale(a) => Some(a),
+                    _ => None,
+                },
+            }),
+        }
+    }
 }
 
 /// `(controller, policy, fixed duty)` of a spec, as the summary names them.
@@ -356,6 +409,7 @@ impl Summary {
                     max_abs_error: o.max_abs_error,
                     final_error: o.final_error,
                     samples: o.samples,
+                    safety: r.safety.as_ref().map(SafetySummary::of),
                 }
             })
             .collect();
@@ -521,6 +575,16 @@ fn print_table(title: &str, results: &[RunResult]) {
         );
         if let Some(f) = r.outcome.fault {
             println!("  {:<28} {f}", "");
+        }
+        if let Some(g) = &r.safety {
+            let a = g.activity;
+            let last = g.last_fault.map_or(String::new(), |f| {
+                format!(" (last: {} at {:.4} s)", f.kind.name(), f.time)
+            });
+            println!(
+                "  {:<28} safety layer: {} fault(s){last}, {} recovered, {} fallback, {} saturated, {} rate-limited samples",
+                "", a.faults, a.recoveries, a.fallback, a.saturated, a.rate_limited
+            );
         }
     }
 }

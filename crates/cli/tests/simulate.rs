@@ -451,3 +451,36 @@ fn a_run_shorter_than_one_sample_is_refused() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn the_summary_reports_what_the_safety_layer_did() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("glitch");
+    let o = impadm()
+        .arg("simulate")
+        .arg(scenarios().join("safety_mass_glitch.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.contains(
+            "safety layer: 1 fault(s) (last: force at 0.4000 s), 1 recovered, 150 fallback"
+        ),
+        "{table}"
+    );
+    let s = summary(&out);
+    let runs = s["runs"].as_array().unwrap();
+    let by = |n: &str| runs.iter().find(|r| r["name"] == n).unwrap();
+    // Runs without [safety] guards carry no record; the guarded run says what happened.
+    assert!(by("no fault").get("safety").is_none());
+    assert!(by("unguarded, NaN burst").get("safety").is_none());
+    let g = &by("guarded, NaN burst")["safety"];
+    assert_eq!(g["faults"], 1);
+    assert_eq!(g["recoveries"], 1);
+    assert_eq!(g["fallback_samples"], 150);
+    assert_eq!(g["last_fault"]["kind"], "force");
+    assert_eq!(g["last_fault"]["time"], 0.4);
+}

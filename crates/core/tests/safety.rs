@@ -313,6 +313,11 @@ fn a_nan_force_diverges_the_bare_run_and_the_guard_survives_it() {
     assert_eq!(out.label, RunLabel::Converged);
     let a = g.activity();
     assert_eq!((a.faults, a.recoveries), (1, 1));
+    // The fault cleared, and the record keeps it.
+    assert!(g.fault().is_none());
+    let last = g.record().last_fault.expect("recorded");
+    assert_eq!(last.kind, FaultKind::Force);
+    assert!((last.time - 0.4).abs() < 1e-9);
     // The fault covers 50 samples; recovery waits 100 good ones.
     assert!((150..=152).contains(&a.fallback), "{}", a.fallback);
     assert!(fallback_phase.iter().all(|&p| p == Phase::Impedance));

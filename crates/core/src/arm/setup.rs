@@ -8,7 +8,7 @@ use crate::control::{AnyController, Controller, ControllerKind, ControllerSpec, 
 use crate::error::{ParamError, finite};
 use crate::policy::DutyPolicy;
 use crate::profile::{CommandProfile, Stiffness};
-use crate::safety::{SafetyParams, guarded};
+use crate::safety::{GuardRecord, SafetyParams, guarded};
 use crate::sim::{Observer, Outcome, SimConfig, Task, simulate};
 use nalgebra::Vector2;
 
@@ -165,17 +165,28 @@ impl ArmSetup {
     }
 
     /// Runs any controller with an observer, after validating the setup and the policy, inside
-    /// the safety layer when any guard is on (a duty in [0, 1]; a network with this plant's inputs: x, ẋ, F_x, y, ẏ, F_y).
+    /// the safety layer when any guard is on (a duty in [0, 1]; a network with this plant's
+    /// inputs: x, ẋ, F_x, y, ẏ, F_y).
     pub fn run_spec<O: Observer<ArmPlant>>(
         &self,
         spec: &ControllerSpec,
         observer: &mut O,
     ) -> Result<Outcome, ParamError> {
+        Ok(self.run_spec_record(spec, observer)?.0)
+    }
+
+    /// [`run_spec`](Self::run_spec), with what the safety layer did (`None` when no guard is
+    /// on).
+    pub fn run_spec_record<O: Observer<ArmPlant>>(
+        &self,
+        spec: &ControllerSpec,
+        observer: &mut O,
+    ) -> Result<(Outcome, Option<GuardRecord>), ParamError> {
         self.validate()?;
         if self.safety.is_off() {
             let mut c =
                 AnyController::new(self.laws(), spec, &self.sim.timing, "x, ẋ, F_x, y, ẏ, F_y")?;
-            return Ok(self.run_with(&mut c, observer));
+            return Ok((self.run_with(&mut c, observer), None));
         }
         let mut c = guarded(
             self.laws(),
@@ -184,7 +195,8 @@ impl ArmSetup {
             "x, ẋ, F_x, y, ẏ, F_y",
             &self.safety,
         )?;
-        Ok(self.run_with(&mut c, observer))
+        let out = self.run_with(&mut c, observer);
+        Ok((out, Some(c.record())))
     }
 
     /// Runs the hybrid with duty policy `policy` (no validation: for inner loops).

@@ -1,8 +1,8 @@
 //! [`Guarded`]: the safety layer around a controller (see the module docs).
 
 use super::{
-    FaultKind, GuardActivity, GuardSignals, LawsMut, LowPass, Retarget, SafetyFault, SafetyParams,
-    SetpointLimiter, saturate,
+    FaultKind, GuardActivity, GuardRecord, GuardSignals, LawsMut, LowPass, Retarget, SafetyFault,
+    SafetyParams, SetpointLimiter, saturate,
 };
 use crate::control::{
     AnyController, ControlError, Controller, ControllerSpec, Phase, SwitchedLaws,
@@ -37,6 +37,8 @@ pub struct Guarded<L: SwitchedLaws<I> + Retarget, I: GuardSignals, C> {
     good_since: Option<f64>,
     ramp: Option<Ramp<L::Target>>,
     activity: GuardActivity,
+    /// The most recent fault latched (kept after it clears).
+    last_fault: Option<SafetyFault>,
     /// Whether the last command came from the fallback.
     in_fallback: bool,
 }
@@ -103,6 +105,7 @@ where
             good_since: None,
             ramp: None,
             activity: GuardActivity::default(),
+            last_fault: None,
             in_fallback: false,
         }
     }
@@ -130,6 +133,19 @@ where
     /// How often each guard has acted.
     pub fn activity(&self) -> GuardActivity {
         self.activity
+    }
+
+    /// The most recent fault latched since the last reset, kept after it clears.
+    pub fn last_fault(&self) -> Option<SafetyFault> {
+        self.last_fault
+    }
+
+    /// The activity and the most recent fault, as a run reports them.
+    pub fn record(&self) -> GuardRecord {
+        GuardRecord {
+            activity: self.activity,
+            last_fault: self.last_fault,
+        }
     }
 
     /// Whether the last command came from the fallback.
@@ -235,7 +251,9 @@ where
     #[cold]
     fn trip(&mut self, kind: FaultKind, t: f64) {
         if self.fault.is_none() {
-            self.fault = Some(SafetyFault { kind, time: t });
+            let f = SafetyFault { kind, time: t };
+            self.fault = Some(f);
+            self.last_fault = Some(f);
             self.activity.faults += 1;
         }
     }
@@ -436,6 +454,7 @@ where
         self.fault = None;
         self.good_since = None;
         self.activity = GuardActivity::default();
+        self.last_fault = None;
         self.in_fallback = false;
     }
 }

@@ -213,3 +213,12 @@ pub struct GuardActivity {
     /// Faults that cleared (by themselves or by [`Guarded::clear_fault`]).
     pub recoveries: u64,
 }
+
+/// What the safety layer did in a run: its counters and the most recent fault.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GuardRecord {
+    /// How often each guard acted.
+    pub activity: GuardActivity,
+    /// The most recent fault latched (cleared or not).
+    pub last_fault: Option<SafetyFault>,
+}
