@@ -328,10 +328,19 @@ fn a_nan_force_diverges_the_bare_run_and_the_guard_survives_it() {
     assert!(out.cost.unwrap() < 3.0 * clean.cost.unwrap());
 }
 
+/// A guard that never acts here (a 1 s staleness bound): any guard on turns the measurement
+/// check and the fallback on.
+fn checking() -> SafetyParams {
+    SafetyParams {
+        stale_after: Some(1.0),
+        ..SafetyParams::OFF
+    }
+}
+
 #[test]
 fn a_latched_fault_stays_until_cleared() {
     let s = glitched(GlitchKind::Nan);
-    let mut g = guard(&s, &spec(0.6), SafetyParams::OFF);
+    let mut g = guard(&s, &spec(0.6), checking());
     s.run_with(&mut g, &mut ());
     let f = g.fault().expect("latched");
     assert_eq!(f.kind, FaultKind::Force);
@@ -400,7 +409,10 @@ fn a_control_error_becomes_a_fault_and_the_fallback_holds_the_run() {
     let inner = AnyController::new(s.laws(), &spec(0.6), &s.sim.timing, "x, ẋ, F̃").unwrap();
     let bare = s.run_with(&mut FailsLater(inner.clone()), &mut ());
     assert_eq!(bare.label, RunLabel::Failed);
-    let mut g = Guarded::new(s.laws(), FailsLater(inner), SafetyParams::OFF);
+    // With every guard off the wrapper is transparent: the error ends the run, as bare.
+    let mut off = Guarded::new(s.laws(), FailsLater(inner.clone()), SafetyParams::OFF);
+    assert_eq!(s.run_with(&mut off, &mut ()).label, RunLabel::Failed);
+    let mut g = Guarded::new(s.laws(), FailsLater(inner), checking());
     let out = s.run_with(&mut g, &mut ());
     assert!(out.cost.is_some());
     let f = g.fault().unwrap();

@@ -613,7 +613,7 @@ unsafe fn mass_update(
     if out.is_null() {
         return Err(Failure::null("out"));
     }
-    if c.safe.guards_on {
+    if c.safe.guards_on() {
         // The guard checks the measurements; the clock must be a number.
         finite(&[t], &["t"])?;
     } else {
@@ -650,7 +650,7 @@ unsafe fn mass_update(
             weight,
         },
     };
-    if c.safe.guards_on {
+    if c.safe.guards_on() {
         no_safe_command(
             &[cmd.effort, cmd.setpoint, cmd.setpoint_rate, cmd.weight],
             t,
@@ -776,7 +776,7 @@ unsafe fn arm_update(
         return Err(Failure::null("out"));
     }
     let force_time = force_time.unwrap_or(t);
-    if c.safe.guards_on {
+    if c.safe.guards_on() {
         finite(&[t], &["t"])?;
     } else {
         finite(
@@ -825,7 +825,7 @@ unsafe fn arm_update(
             weight,
         },
     };
-    if c.safe.guards_on {
+    if c.safe.guards_on() {
         let (e, sp, r) = (cmd.effort, cmd.setpoint, cmd.setpoint_rate);
         no_safe_command(&[e[0], e[1], sp[0], sp[1], r[0], r[1], cmd.weight], t)?;
     }

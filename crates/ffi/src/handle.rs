@@ -2,7 +2,6 @@
 //! calls (the plant for the drive's servo law and the reference mapping, the command profile for
 //! a NULL reference). Safe code only; `api.rs` holds the `extern "C"` shims.
 
-use crate::error::IMPADM_ERROR_NON_FINITE_INPUT;
 use crate::error::{Failure, IMPADM_ERROR_INVALID_PARAMETER, IMPADM_ERROR_NO_SUCH_RUN};
 use crate::error::{IMPADM_ERROR_SCENARIO, IMPADM_ERROR_SINGULAR, IMPADM_ERROR_UNREACHABLE};
 use impadm::arm::{ArmIo, ArmKinematics, ArmLaws, ArmPlant, ArmSetpoint, ArmSetup, ArmTarget};
@@ -15,7 +14,7 @@ use impadm::plant::IoInput;
 use impadm::plant::{Command, Input, IoCommand, Plant};
 use impadm::profile::{CommandProfile, Ref1};
 use impadm::safety::{
-    FaultKind, GuardActivity, GuardSignals, Guarded, Retarget, SafetyFault, SafetyParams, guarded,
+    GuardActivity, GuardSignals, Guarded, Retarget, SafetyFault, SafetyParams, guarded,
 };
 use impadm::target::TargetImpedance;
 use impadm::timing::Timing;
@@ -24,38 +23,22 @@ use nalgebra::{Vector2, Vector4};
 
 /// The feature names the networks of each plant take (as `MassSetup::run_spec` and
 /// `ArmSetup::run_spec` name them).
-const MASS_INPUTS: &str = "x, ẋ, F̃";
-const ARM_INPUTS: &str = "x, ẋ, F_x, y, ẏ, F_y";
+const MASS_INPUTS: &str = impadm::mass::POLICY_INPUTS;
+const ARM_INPUTS: &str = impadm::arm::POLICY_INPUTS;
 
 /// A controller inside the safety layer, with what it takes to rebuild it (`set_safety`).
 ///
-/// The handle always holds a [`Guarded`]; with no guard on, `update` calls the wrapped
-/// [`AnyController`] directly, so the commands, the errors and the real-time cost are exactly
-/// those of the unguarded controller (the shims check the inputs finite). With a guard on, every
-/// measurement goes to the guard: a non-finite or stale one, or a control error, latches a fault
-/// and the fallback's command is returned.
+/// With no guard on the core's [`Guarded`] is transparent (the wrapped controller's commands
+/// and errors, exactly; the shims check the inputs finite); with a guard on, every measurement
+/// goes to the guard: a non-finite or stale one, or a control error, latches a fault and the
+/// fallback's command is returned.
 pub(crate) struct Safe<L: SwitchedLaws<I> + Retarget, I: GuardSignals> {
     pub(crate) controller: Guarded<L, I, AnyController<L, I>>,
-    /// Whether any guard is on (a limit, the stale check, the recovery, the filter, the duty
-    /// bound): then the guard sees every input.
-    pub(crate) guards_on: bool,
-    /// Guards off, a retarget requested and not yet complete: the ramp runs in the safety
-    /// layer's update (`Guarded` moves the laws' parameters), the errors stay errors.
-    ramping: bool,
     /// The laws with the latest requested desired impedance (to rebuild).
     laws: L,
     spec: ControllerSpec,
     timing: Timing,
     inputs: &'static str,
-}
-
-/// Whether any guard of `p` is on (`retarget_time` is a setting of `retarget`, not a guard).
-pub(crate) fn any_guard(p: &SafetyParams) -> bool {
-    !SafetyParams {
-        retarget_time: SafetyParams::OFF.retarget_time,
-        ..*p
-    }
-    .is_off()
 }
 
 impl<L, I> Safe<L, I>
@@ -73,8 +56,6 @@ where
         let controller = guarded(laws.clone(), spec, timing, inputs, params).map_err(param)?;
         Ok(Self {
             controller,
-            guards_on: any_guard(params),
-            ramping: false,
             laws,
             spec: spec.clone(),
             timing: *timing,
@@ -85,31 +66,9 @@ where
     /// One sample whose force was measured at `force_time`.
     #[inline]
     fn update(&mut self, input: &IoInput<I>, force_time: f64) -> Result<IoCommand<I>, Failure> {
-        if self.guards_on {
-            // Never an error: a control error is the guard's fault.
-            return self
-                .controller
-                .update_stamped(input, force_time)
-                .map_err(control);
-        }
-        if !self.ramping {
-            return self.controller.inner_mut().update(input).map_err(control);
-        }
-        self.ramp_update(input)
-    }
-
-    /// Guards off, a retarget in progress: the sample runs through the safety layer (which moves
-    /// the desired impedance), a control error is still returned as one.
-    #[cold]
-    fn ramp_update(&mut self, input: &IoInput<I>) -> Result<IoCommand<I>, Failure> {
-        let cmd = self.controller.update(input).map_err(control)?;
-        if self.controller.target() == self.laws.target() {
-            self.ramping = false;
-        }
-        match self.controller.clear_fault() {
-            None => Ok(cmd),
-            Some(f) => Err(guard_off_fault(f)),
-        }
+        self.controller
+            .update_stamped(input, force_time)
+            .map_err(control)
     }
 
     /// Replaces the guards (the controller is rebuilt and reset; a retarget already requested
@@ -130,7 +89,6 @@ where
     fn retarget(&mut self, target: L::Target) -> Result<(), Failure> {
         self.controller.retarget(target).map_err(param)?;
         self.laws.set_target(target);
-        self.ramping = !self.guards_on;
         Ok(())
     }
 }
@@ -140,47 +98,23 @@ where
     I: GuardSignals,
     L: SwitchedLaws<I> + Retarget,
 {
+    /// Whether any guard is on (then the guard, not the shim, judges the measurements).
+    pub(crate) fn guards_on(&self) -> bool {
+        !self.controller.params().is_off()
+    }
+
     fn duty(&self) -> f64 {
-        if self.guards_on || self.ramping {
-            self.controller.duty()
-        } else {
-            self.controller.inner().duty()
-        }
+        self.controller.duty()
     }
 
     fn phase(&self) -> Phase {
-        if self.guards_on || self.ramping {
-            self.controller.phase()
-        } else {
-            self.controller.inner().phase()
-        }
+        self.controller.phase()
     }
 
     /// Back to the state before the first update (the fault and the counters too; a retarget
     /// in progress completes at once).
     fn reset(&mut self) {
         self.controller.reset();
-        self.ramping = false;
-    }
-}
-
-/// A fault the safety layer latched while no guard is on (during a retarget's ramp) as the
-/// error the unguarded controller returns.
-#[cold]
-fn guard_off_fault(f: SafetyFault) -> Failure {
-    match f.kind {
-        FaultKind::Control(reason) => control(ControlError {
-            reason,
-            position: [f64::NAN; 2],
-        }),
-        kind => Failure::new(
-            IMPADM_ERROR_NON_FINITE_INPUT,
-            format!(
-                "the controller's {} check failed at t = {} s during a retarget",
-                kind.name(),
-                f.time
-            ),
-        ),
     }
 }
 

@@ -54,9 +54,6 @@ enum Inner {
 #[pyclass(module = "impadm._impadm")]
 pub struct Controller {
     inner: Inner,
-    /// Whether the scenario's `[safety]` turns a guard on (else `update` runs the controller
-    /// itself, and a bad input or a control error is an exception).
-    guarded: bool,
     #[pyo3(get)]
     name: String,
     #[pyo3(get)]
@@ -336,10 +333,6 @@ impl Controller {
         let run = &scenario.runs[i];
         let invalid =
             |e: impadm::ParamError| ScenarioError::new_err(format!("run \"{}\": {e}", run.name));
-        let any_guard = match &run.setup {
-            Setup::Mass(s) => !s.safety.is_off(),
-            Setup::Arm(s) => !s.safety.is_off(),
-        };
         let (inner, sample_period) = match &run.setup {
             Setup::Mass(s) => {
                 s.validate().map_err(invalid)?;
@@ -347,7 +340,7 @@ impl Controller {
                     s.laws(),
                     &run.controller,
                     &s.sim.timing,
-                    "x, ẋ, F̃",
+                    impadm::mass::POLICY_INPUTS,
                     &s.safety,
                 )
                 .map_err(invalid)?;
@@ -364,7 +357,7 @@ impl Controller {
                     s.laws(),
                     &run.controller,
                     &s.sim.timing,
-                    "x, ẋ, F_x, y, ẏ, F_y",
+                    impadm::arm::POLICY_INPUTS,
                     &s.safety,
                 )
                 .map_err(invalid)?;
@@ -379,7 +372,6 @@ impl Controller {
         };
         Ok(Self {
             inner,
-            guarded: any_guard,
             name: run.name.clone(),
             sample_period,
         })
@@ -425,7 +417,9 @@ impl Controller {
         force_time: Option<f64>,
     ) -> PyResult<PyCommand> {
         let t = finite(t, "update", "t")?;
-        let g = self.guarded;
+        // With a guard on the safety layer judges the measurements; without, a bad one is a
+        // ValueError here (the layer is then transparent).
+        let g = self.guarded();
         let stamp = force_time.unwrap_or(t);
         let cmd = match &mut self.inner {
             Inner::Mass {
@@ -444,13 +438,9 @@ impl Controller {
                     reference: self::reference(reference, command, t, g)?,
                 };
                 Cmd::Mass(
-                    if g {
-                        controller.update_stamped(&input, stamp)
-                    } else {
-                        controller.advance_retarget(t);
-                        controller.inner_mut().update(&input)
-                    }
-                    .map_err(|e| control_error(e, t))?,
+                    controller
+                        .update_stamped(&input, stamp)
+                        .map_err(|e| control_error(e, t))?,
                 )
             }
             Inner::Arm {
@@ -470,13 +460,9 @@ impl Controller {
                     reference: plant.reference(self::reference(reference, command, t, g)?),
                 };
                 Cmd::Arm(
-                    if g {
-                        controller.update_stamped(&input, stamp)
-                    } else {
-                        controller.advance_retarget(t);
-                        controller.inner_mut().update(&input)
-                    }
-                    .map_err(|e| control_error(e, t))?,
+                    controller
+                        .update_stamped(&input, stamp)
+                        .map_err(|e| control_error(e, t))?,
                 )
             }
         };
@@ -526,7 +512,10 @@ impl Controller {
     /// Whether the scenario's `[safety]` turns a guard on.
     #[getter]
     fn guarded(&self) -> bool {
-        self.guarded
+        match &self.inner {
+            Inner::Mass { controller, .. } => !controller.params().is_off(),
+            Inner::Arm { controller, .. } => !controller.params().is_off(),
+        }
     }
 
     /// retarget(inertia, damping, stiffness, *, tangential=None)

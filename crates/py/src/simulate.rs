@@ -313,7 +313,7 @@ pub fn simulate_run(
                 run,
                 &s.sim,
                 &s.task(),
-                "x, ẋ, F̃",
+                impadm::mass::POLICY_INPUTS,
                 &s.safety,
                 progress,
             )?;
@@ -328,7 +328,7 @@ pub fn simulate_run(
                 run,
                 &s.sim,
                 &s.task(),
-                "x, ẋ, F_x, y, ẏ, F_y",
+                impadm::arm::POLICY_INPUTS,
                 &s.safety,
                 progress,
             )?;

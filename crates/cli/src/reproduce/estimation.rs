@@ -94,8 +94,8 @@ fn run_one(run: &Run, spec: &ControllerSpec, record: bool) -> Result<Result1> {
         }};
     }
     let (o, log) = match &run.setup {
-        Setup::Mass(s) => go!(s, "x, ẋ, F̃"),
-        Setup::Arm(s) => go!(s, "x, ẋ, F_x, y, ẏ, F_y"),
+        Setup::Mass(s) => go!(s, impadm::mass::POLICY_INPUTS),
+        Setup::Arm(s) => go!(s, impadm::arm::POLICY_INPUTS),
     };
     Ok(Result1 {
         cost: o.cost,

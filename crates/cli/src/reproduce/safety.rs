@@ -11,7 +11,7 @@ use impadm::RunLabel;
 use impadm::control::{Controller, ControllerSpec};
 use impadm::mass::{MassIo, MassPlant, MassSetup};
 use impadm::plant::{Command, IoCommand};
-use impadm::safety::{FaultKind, GuardActivity, SafetyFault, SafetyParams, guarded};
+use impadm::safety::{FaultKind, GuardActivity, GuardRecord, SafetyFault, SafetyParams, guarded};
 use impadm::sim::{FnObserver, GlitchKind, Outcome, Sample, SensorGlitch};
 use impadm::stability::{max_stable_duty, period_map};
 use impadm::target::TargetImpedance;
@@ -24,43 +24,39 @@ const SCENARIOS: [(&str, &str); 2] = [
     ("1-DOF", "scenarios/safety_mass_glitch.toml"),
     ("arm", "scenarios/safety_arm_glitch.toml"),
 ];
-const MASS_INPUTS: &str = "x, ẋ, F̃";
-const ARM_INPUTS: &str = "x, ẋ, F_x, y, ẏ, F_y";
+const MASS_INPUTS: &str = impadm::mass::POLICY_INPUTS;
 const ISSUE: &str = "Issue 17's requirement (the thesis has no safety layer; libfranka and ros2_control have these guards).";
 
 /// One run's result with the guard's record (`None` for an unguarded run).
 struct Guarded {
     outcome: Outcome,
-    record: Option<(GuardActivity, Option<SafetyFault>)>,
+    record: Option<GuardRecord>,
     /// `(t, x − x_r, n)` per sample, when asked for.
     trace: Vec<(f64, f64, f64)>,
 }
 
-/// Runs `run` as the scenario says, in the safety layer when it configures one, keeping the
-/// guard's record (and the trace if `trace`).
+/// Runs `run` as the scenario says (in the safety layer when it configures one, with the
+/// guard's record), keeping the trace if `trace`.
 fn run_guarded(run: &Run, trace: bool) -> Result<Guarded> {
     let mut t = Vec::new();
-    macro_rules! go {
-        ($s:expr, $names:expr, $plant:ty) => {{
-            let s = $s;
-            s.validate()?;
-            let mut obs = FnObserver(|x: &Sample<'_, $plant>| {
-                if trace {
-                    t.push((x.t, x.position - x.reference, x.duty));
-                }
-            });
-            if s.safety.is_off() {
-                (s.run_spec(&run.controller, &mut obs)?, None)
-            } else {
-                let mut g = guarded(s.laws(), &run.controller, &s.sim.timing, $names, &s.safety)?;
-                let out = s.run_with(&mut g, &mut obs);
-                (out, Some((g.activity(), g.fault())))
-            }
-        }};
-    }
+    let mut keep = |time: f64, err: f64, duty: f64| {
+        if trace {
+            t.push((time, err, duty));
+        }
+    };
     let (outcome, record) = match &run.setup {
-        Setup::Mass(s) => go!(s, MASS_INPUTS, MassPlant),
-        Setup::Arm(s) => go!(s, ARM_INPUTS, impadm::arm::ArmPlant),
+        Setup::Mass(s) => s.run_spec_record(
+            &run.controller,
+            &mut FnObserver(|x: &Sample<'_, MassPlant>| {
+                keep(x.t, x.position - x.reference, x.duty)
+            }),
+        )?,
+        Setup::Arm(s) => s.run_spec_record(
+            &run.controller,
+            &mut FnObserver(|x: &Sample<'_, impadm::arm::ArmPlant>| {
+                keep(x.t, x.position - x.reference, x.duty)
+            }),
+        )?,
     };
     Ok(Guarded {
         outcome,
@@ -201,13 +197,15 @@ fn glitch(
                 .zip(&clean)
                 .filter_map(|(r, c)| r[i].outcome.cost.map(|j| j / c))
                 .collect();
-            let records: Vec<(GuardActivity, Option<SafetyFault>)> =
-                per_seed.iter().filter_map(|r| r[i].record).collect();
+            let records: Vec<GuardActivity> = per_seed
+                .iter()
+                .filter_map(|r| r[i].record.map(|g| g.activity))
+                .collect();
             let fr = if records.is_empty() {
                 "—".to_string()
             } else {
-                let f: Vec<f64> = records.iter().map(|(a, _)| a.faults as f64).collect();
-                let rc: Vec<f64> = records.iter().map(|(a, _)| a.recoveries as f64).collect();
+                let f: Vec<f64> = records.iter().map(|a| a.faults as f64).collect();
+                let rc: Vec<f64> = records.iter().map(|a| a.recoveries as f64).collect();
                 format!(
                     "{:.0} / {:.0}",
                     Spread::of(&f).median,
@@ -217,7 +215,7 @@ fn glitch(
             let fb = if records.is_empty() {
                 "—".to_string()
             } else {
-                let f: Vec<f64> = records.iter().map(|(a, _)| a.fallback as f64).collect();
+                let f: Vec<f64> = records.iter().map(|a| a.fallback as f64).collect();
                 format!("{:.0}", Spread::of(&f).median)
             };
             table.rows.push(vec![
@@ -249,7 +247,7 @@ fn glitch(
             .all(|r| r[1].outcome.label == RunLabel::Diverged);
         let faults_right = per_seed.iter().all(|r| {
             r[2].record
-                .is_some_and(|(a, _)| a.faults == 1 && a.recoveries == 1)
+                .is_some_and(|g| g.activity.faults == 1 && g.activity.recoveries == 1)
         });
         verdicts.push((
             label,
@@ -362,7 +360,7 @@ fn stale(s: &mut Section, ctx: &Ctx, seeds: &[u64]) -> Result<()> {
     let rel = SCENARIOS[0].1;
     let path = ctx.data(rel);
     let limit = 0.0055;
-    let rows: Vec<(Outcome, Outcome)> = seeds
+    let rows: Vec<(Outcome, Outcome, Option<SafetyFault>, f64)> = seeds
         .par_iter()
         .map(|&seed| -> Result<_> {
             let sc = load_scenario(&path, &[format!("seed={seed}")])?;
@@ -382,49 +380,20 @@ fn stale(s: &mut Section, ctx: &Ctx, seeds: &[u64]) -> Result<()> {
                 recover_after: Some(0.1),
                 ..SafetyParams::OFF
             };
-            let mut g = guarded(
-                frozen.laws(),
-                &base.controller,
-                &frozen.sim.timing,
-                MASS_INPUTS,
-                &frozen.safety,
-            )?;
-            let out = frozen.run_with(&mut g, &mut ());
-            Ok((bare, out))
+            let (out, record) = frozen.run_spec_record(&base.controller, &mut ())?;
+            let tripped = record.and_then(|g| g.last_fault);
+            Ok((bare, out, tripped, frozen.sim.timing.sample_period))
         })
         .collect::<Result<_>>()?;
-    // The fault clears on recovery: what tripped is read from a run that stops at 0.41 s.
-    let sc = load_scenario(&path, &[format!("seed={}", seeds[0])])?;
-    let base = run_named(&sc.runs, "no fault", rel)?;
-    let Setup::Mass(m) = &base.setup else {
-        bail!("{rel}: not a 1-DOF scenario");
-    };
-    let mut short = m.clone();
-    short.sim.samples = 410;
-    short.sim.glitch = Some(SensorGlitch {
-        kind: GlitchKind::Freeze,
-        start: 0.4,
-        duration: 0.05,
+    // Every seed trips at the first sample past 0.4 s + stale_after, on a stale force.
+    let detected = rows.iter().all(|(_, _, f, dt)| {
+        f.is_some_and(|f| {
+            matches!(f.kind, FaultKind::Stale(_))
+                && f.time > 0.4 + limit - 1e-9
+                && f.time <= 0.4 + limit + dt + 1e-9
+        })
     });
-    short.safety = SafetyParams {
-        stale_after: Some(limit),
-        ..SafetyParams::OFF
-    };
-    let mut g = guarded(
-        short.laws(),
-        &base.controller,
-        &short.sim.timing,
-        MASS_INPUTS,
-        &short.safety,
-    )?;
-    short.run_with(&mut g, &mut ());
-    let tripped = g.fault();
-    let dt = short.sim.timing.sample_period;
-    let detected = tripped.is_some_and(|f| {
-        matches!(f.kind, FaultKind::Stale(_))
-            && f.time > 0.4 + limit - 1e-9
-            && f.time <= 0.4 + limit + dt + 1e-9
-    });
+    let tripped = rows[0].2;
     let bare: Vec<f64> = rows.iter().filter_map(|r| r.0.cost).collect();
     let guard: Vec<f64> = rows.iter().filter_map(|r| r.1.cost).collect();
     s.tables.push(Table {
@@ -436,10 +405,10 @@ fn stale(s: &mut Section, ctx: &Ctx, seeds: &[u64]) -> Result<()> {
         ],
     });
     s.claims.push(claim(
-        &format!("A frozen force is detected as stale at the first sample past stale_after = {:.1} ms (within one sample period of 0.4 s + stale_after).", limit * 1e3),
+        &format!("A frozen force is detected as stale at the first sample past stale_after = {:.1} ms (within one sample period of 0.4 s + stale_after), on every seed.", limit * 1e3),
         ISSUE,
         match tripped {
-            Some(f) => format!("tripped at {:.3} s: {} (age {:.1} ms)", f.time, f.kind.name(), match f.kind { FaultKind::Stale(a) => a * 1e3, _ => f64::NAN }),
+            Some(f) => format!("on every seed: {}; the first seed tripped at {:.3} s: {} (age {:.1} ms)", yes(detected), f.time, f.kind.name(), match f.kind { FaultKind::Stale(a) => a * 1e3, _ => f64::NAN }),
             None => "nothing tripped".into(),
         },
         detected,

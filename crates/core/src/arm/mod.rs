@@ -300,6 +300,9 @@ pub struct ArmSetpoint {
     pub q_dot: Vector2<f64>,
 }
 
+/// The features an arm duty policy sees, as error messages name them.
+pub const POLICY_INPUTS: &str = "x, ẋ, F_x, y, ẏ, F_y";
+
 /// The arm's interface: joint kinematics, a Cartesian contact force, a Cartesian command, joint
 /// torques, joint set-points.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

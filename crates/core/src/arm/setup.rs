@@ -185,14 +185,14 @@ impl ArmSetup {
         self.validate()?;
         if self.safety.is_off() {
             let mut c =
-                AnyController::new(self.laws(), spec, &self.sim.timing, "x, ẋ, F_x, y, ẏ, F_y")?;
+                AnyController::new(self.laws(), spec, &self.sim.timing, super::POLICY_INPUTS)?;
             return Ok((self.run_with(&mut c, observer), None));
         }
         let mut c = guarded(
             self.laws(),
             spec,
             &self.sim.timing,
-            "x, ẋ, F_x, y, ẏ, F_y",
+            super::POLICY_INPUTS,
             &self.safety,
         )?;
         let out = self.run_with(&mut c, observer);

@@ -96,6 +96,9 @@ pub struct MassSetpoint {
     pub v: f64,
 }
 
+/// The features a 1-DOF duty policy sees, as error messages name them (`x, ẋ, F̃`).
+pub const POLICY_INPUTS: &str = "x, ẋ, F̃";
+
 /// The 1-DOF interface: position and velocity, a scalar force, a scalar command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MassIo;

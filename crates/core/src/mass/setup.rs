@@ -148,10 +148,17 @@ impl MassSetup {
     ) -> Result<(Outcome, Option<GuardRecord>), ParamError> {
         self.validate()?;
         if self.safety.is_off() {
-            let mut c = AnyController::new(self.laws(), spec, &self.sim.timing, "x, ẋ, F̃")?;
+            let mut c =
+                AnyController::new(self.laws(), spec, &self.sim.timing, super::POLICY_INPUTS)?;
             return Ok((self.run_with(&mut c, observer), None));
         }
-        let mut c = guarded(self.laws(), spec, &self.sim.timing, "x, ẋ, F̃", &self.safety)?;
+        let mut c = guarded(
+            self.laws(),
+            spec,
+            &self.sim.timing,
+            super::POLICY_INPUTS,
+            &self.safety,
+        )?;
         let out = self.run_with(&mut c, observer);
         Ok((out, Some(c.record())))
     }

@@ -41,6 +41,8 @@ pub struct Guarded<L: SwitchedLaws<I> + Retarget, I: GuardSignals, C> {
     last_fault: Option<SafetyFault>,
     /// Whether the last command came from the fallback.
     in_fallback: bool,
+    /// Every guard off: the wrapper is transparent.
+    off: bool,
 }
 
 /// The controller `spec` names over `laws` (as [`AnyController::new`]), with the duty bound of
@@ -76,7 +78,9 @@ where
     C: Controller<I> + LawsMut<L>,
 {
     /// Guards `inner` with `params`; `laws` are the laws `inner` runs (the fallback's impedance
-    /// law). The duty bound is the hybrid's own ([`crate::control::Hybrid::with_duty_step_limit`],
+    /// law). With every guard off ([`SafetyParams::is_off`]) the wrapper is transparent: the
+    /// inner controller's commands and errors as they are, no check, no fallback (only a
+    /// [`retarget`](Self::retarget) still ramps). The duty bound is the hybrid's own ([`crate::control::Hybrid::with_duty_step_limit`],
     /// set by [`guarded`]). `params` must be valid ([`SafetyParams::validate`]).
     pub fn new(laws: L, inner: C, params: SafetyParams) -> Self {
         let dt = laws.sample_period();
@@ -107,6 +111,7 @@ where
             activity: GuardActivity::default(),
             last_fault: None,
             in_fallback: false,
+            off: params.is_off(),
         }
     }
 
@@ -200,15 +205,9 @@ where
         self.inner.laws_mut().set_target(t);
     }
 
-    /// Whether a desired-impedance change is in progress.
-    pub fn retargeting(&self) -> bool {
-        self.ramp.is_some()
-    }
-
-    /// Advances a desired-impedance change to sample time `t` (every update does this first;
-    /// for a caller that runs the wrapped controller directly, [`Guarded::inner_mut`]).
+    /// Advances a desired-impedance change to sample time `t` (every update does this first).
     #[inline]
-    pub fn advance_retarget(&mut self, t: f64) {
+    fn advance_retarget(&mut self, t: f64) {
         let Some(mut r) = self.ramp else { return };
         let start = *r.start.get_or_insert(t);
         let d = self.params.retarget_time;
@@ -226,26 +225,13 @@ where
         self.ramp = if s >= 1.0 { None } else { Some(r) };
     }
 
-    /// The first failing check of `input` with its force measured at `force_time`.
+    /// The age of a force measured at `force_time`, if it is stale at `t` (a NaN stamp counts
+    /// as stale: nothing says when the force was measured).
     #[inline]
-    fn check(&self, input: &IoInput<I>, force_time: f64) -> Option<FaultKind> {
-        if !I::kinematics_finite(&input.kin) {
-            return Some(FaultKind::Kinematics);
-        }
-        if !input.force.all_finite() {
-            return Some(FaultKind::Force);
-        }
-        if !I::reference_finite(&input.reference) {
-            return Some(FaultKind::Reference);
-        }
-        if let Some(limit) = self.params.stale_after {
-            let age = input.t - force_time;
-            // A NaN stamp counts as stale: nothing says when the force was measured.
-            if age > limit || age.is_nan() {
-                return Some(FaultKind::Stale(age));
-            }
-        }
-        None
+    fn stale(&self, t: f64, force_time: f64) -> Option<f64> {
+        let limit = self.params.stale_after?;
+        let age = t - force_time;
+        (age > limit || age.is_nan()).then_some(age)
     }
 
     #[cold]
@@ -263,15 +249,25 @@ where
     fn guard(&mut self, input: &IoInput<I>, force_time: f64) -> IoCommand<I> {
         let t = input.t;
         self.advance_retarget(t);
-        let bad = self.check(input, force_time);
-        // Each input that passes its own check is remembered as the last good one.
+        // Each input that passes its own check is remembered as the last good one; the first
+        // failing check, in this order, is the fault.
         let kin_ok = I::kinematics_finite(&input.kin);
-        let force_ok = input.force.all_finite() && !matches!(bad, Some(FaultKind::Stale(_)));
+        let force_finite = input.force.all_finite();
         let ref_ok = I::reference_finite(&input.reference);
+        let stale = self.stale(t, force_time);
+        let bad = if !kin_ok {
+            Some(FaultKind::Kinematics)
+        } else if !force_finite {
+            Some(FaultKind::Force)
+        } else if !ref_ok {
+            Some(FaultKind::Reference)
+        } else {
+            stale.map(FaultKind::Stale)
+        };
         if kin_ok {
             self.good_kinematics = Some(input.kin);
         }
-        if force_ok {
+        if force_finite && stale.is_none() {
             self.good_force = Some(input.force);
         }
         if ref_ok {
@@ -404,18 +400,23 @@ where
     /// [`Controller::update_stamped`] with the force measured at `input.t`.
     #[inline]
     fn update(&mut self, input: &IoInput<I>) -> Result<IoCommand<I>, ControlError> {
-        Ok(self.guard(input, input.t))
+        self.update_stamped(input, input.t)
     }
 
     /// One guarded sample whose force was measured at `force_time` (a force older than
-    /// `stale_after` is a fault). Never an error: a controller error becomes a fault and the
-    /// fallback's command.
+    /// `stale_after` is a fault). With a guard on never an error: a controller error becomes a
+    /// fault and the fallback's command. With every guard off the wrapper is transparent: the
+    /// wrapped controller's command or error, as it is (a retarget still ramps).
     #[inline]
     fn update_stamped(
         &mut self,
         input: &IoInput<I>,
         force_time: f64,
     ) -> Result<IoCommand<I>, ControlError> {
+        if self.off {
+            self.advance_retarget(input.t);
+            return self.inner.update(input);
+        }
         Ok(self.guard(input, force_time))
     }
 

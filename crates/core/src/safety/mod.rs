@@ -2,8 +2,9 @@
 //!
 //! [`Guarded`] wraps a [`Controller`](crate::control::Controller) and is one itself, so it runs
 //! wherever a controller runs (the simulator, the Python package, the C ABI, a deployment loop).
-//! Every guard is optional ([`SafetyParams`]); with all of them off the wrapper passes the
-//! commands through bit for bit. Per sample, in this order:
+//! Every guard is optional ([`SafetyParams`]); with all of them off the wrapper is transparent:
+//! the wrapped controller's commands and errors, bit for bit (a retarget still ramps). With any
+//! guard on, the measurement check and the fallback below are on too. Per sample, in this order:
 //!
 //! 1. **Measurement check.** Kinematics, force and reference must be finite and the force no
 //!    older than `stale_after` (the caller stamps it: [`Guarded::update_stamped`]). A failing
