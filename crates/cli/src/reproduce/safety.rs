@@ -495,6 +495,12 @@ fn guards_act(ctx: &Ctx, s: &mut Section) -> Result<()> {
     holds.push(
         peak_setpoint_speed(&lim, dt) <= vmax * (1.0 + 1e-9) && g.activity().rate_limited > 0,
     );
+    facts.push(format!(
+        "peak set-point speed {:.3} m/s with the bound {vmax} m/s ({} samples limited): {}",
+        peak_setpoint_speed(&lim, dt),
+        g.activity().rate_limited,
+        yes(holds[1])
+    ));
     rows.push(vec![
         "setpoint_velocity_limit, setpoint_acceleration_limit".into(),
         "admittance, 10 N/m".into(),
