@@ -309,17 +309,21 @@ def test_nominal_configuration_is_the_initial_contact_near_the_ready_pose():
     np.testing.assert_allclose(g["contact_point"], [0.5, 0.0, 0.5])
     assert np.all(g["q0"] > panda.Q_MIN + 0.5) and np.all(g["q0"] < panda.Q_MAX - 0.5)
     assert g["condition"] < 9.0
-    # Nearest the ready pose: a step in the constraints' null space moves away from it.
+    # By symmetry the default contact is in the arm's x-z plane: q1 = q3 = q5 = 0, q7 as ready.
+    np.testing.assert_allclose(g["q0"][[0, 2, 4, 6]], panda.Q_READY[[0, 2, 4, 6]], atol=1e-12)
+    # Off that plane the redundancy matters: the solution is the nearest to the ready pose to first
+    # order (the pull towards it has no component left in the constraints' null space).
+    surface = panda.Surface(point=(0.45, 0.15, 0.45), angle_deg=60.0)
+    other = panda.nominal_configuration(surface)
+    s = panda.robot_state(m, at(panda.panda_model(0.0, timestep=1e-4, surface=surface), other["q0"]))
+    np.testing.assert_allclose(s["rotation"][:, 2], -other["normal"], atol=1e-12)
+    np.testing.assert_allclose(s["position"], [0.45, 0.15, 0.45], atol=1e-12)
     jp, jr = s["jacobian"][:3], s["jacobian"][3:]
     z = s["rotation"][:, 2]
     A = np.vstack([jp, (np.eye(3) - np.outer(z, z)) @ jr])
     null = np.eye(7) - np.linalg.pinv(A, rcond=1e-9) @ A
-    np.testing.assert_allclose(null @ (panda.Q_READY - g["q0"]), 0.0, atol=1e-9)
-    # Another surface angle is solved too.
-    other = panda.nominal_configuration(panda.Surface(point=(0.5, 0.0, 0.45), angle_deg=60.0))
-    s = panda.robot_state(m, at(m, other["q0"]))
-    np.testing.assert_allclose(s["rotation"][:, 2], -other["normal"], atol=1e-12)
-    np.testing.assert_allclose(s["position"], [0.5, 0.0, 0.45], atol=1e-12)
+    assert np.linalg.norm(panda.Q_READY - other["q0"]) > 0.3
+    np.testing.assert_allclose(null @ (panda.Q_READY - other["q0"]), 0.0, atol=1e-9)
 
 
 def test_robot_state_reads_the_current_state_and_leaves_data_alone():
