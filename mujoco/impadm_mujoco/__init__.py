@@ -1,1 +1,1 @@
-__all__ = ["models", "cosim"]
+__all__ = ["models", "cosim", "panda"]

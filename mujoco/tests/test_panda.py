@@ -79,6 +79,11 @@ def test_model_compiles_with_the_published_parameters():
     assert m.tendon_stiffness[0] == 1000.0
     off = model(friction=False)
     assert not np.any(off.dof_damping) and not np.any(off.dof_frictionloss)
+    own = model(friction=(np.arange(7) * 0.1, np.arange(7) * 0.2))
+    np.testing.assert_allclose(own.dof_damping, np.arange(7) * 0.1)
+    np.testing.assert_allclose(own.dof_frictionloss, np.arange(7) * 0.2)
+    # Dry friction's soft-constraint time constant is models.py's: ten physics steps.
+    np.testing.assert_allclose(m.dof_solref[:, 0], models.FRICTION_TIMECONST_STEPS * 1e-4)
     # The rotated inertia: MuJoCo's principal inertia has the tensor's eigenvalues (link 4).
     ixx, ixy, ixz, iyy, iyz, izz = panda.LINK_INERTIA[3]
     tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
@@ -219,20 +224,25 @@ def test_equation_of_motion_with_the_wall_pushing():
 
 
 def test_gravity_torque_holds_the_arm_at_the_initial_contact():
-    m = model(2000.0)  # friction on, RK4 at 100 µs
+    """τ = G(q0) holds the arm at the contact (the surface at rest); without it the arm sags; and
+    the joints' Coulomb friction holds a 2 % gravity error that, without friction, slides the
+    tip along the surface (the surface has no tangential stiffness)."""
     q0, pc = NOMINAL["q0"], NOMINAL["contact_point"]
-    G = panda.robot_state(m, at(m, q0))["gravity"]
-    for tau, held in ((G, True), (np.zeros(7), False)):
+
+    def drift(tau_scale, friction):
+        m = model(2000.0, friction=friction)  # RK4 at 100 µs
         d = at(m, q0)
+        tau = tau_scale * panda.robot_state(m, d)["gravity"]
         for _ in range(5000):  # 0.5 s
             d.ctrl[:] = tau
             mujoco.mj_step(m, d)
         mujoco.mj_forward(m, d)
-        drift = np.linalg.norm(d.site("tool").xpos - pc)
-        if held:
-            assert drift < 1e-4
-        else:
-            assert drift > 1e-2  # without it the arm sags into the surface
+        return np.linalg.norm(d.site("tool").xpos - pc)
+
+    assert drift(1.0, True) < 1e-4  # measured: 3e-16 m
+    assert drift(0.0, True) > 1e-2
+    assert drift(0.98, True) < 1e-4  # measured: 2.9e-5 m (MuJoCo's soft dry friction creeps)
+    assert drift(0.98, False) > 1e-3  # measured: 1.6e-2 m
 
 
 def displaced(m, delta):
