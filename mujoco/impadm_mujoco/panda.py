@@ -23,16 +23,19 @@ Written from published parameters, not from any robot description file:
   its inertia about that axis reaches the dynamics and the rest is not identifiable; they are kept
   as tabulated (MuJoCo accepts them: they satisfy the triangle inequality). We have not checked
   whether the identified link 7 includes anything mounted on the flange.
-* **rotor inertias** (approximation): Franka does not publish them; the joints' `armature` is
-  `ARMATURE` = 0.1 kg m² on the four large drives and 0.05 kg m² on the three small ones, the
-  magnitude of a 1e-5 kg m² rotor behind a 100:1 gear. `mass_matrix` includes it (it is part of
-  the real arm's M(q) too).
+* **rotor inertias** (approximation, a guess of magnitude): we know of no published values; the
+  joints' `armature` is `ARMATURE` = 0.1 kg m² on the four large drives and 0.05 kg m² on the
+  three small ones, the order of a 1e-5 kg m² rotor behind a 100:1 gear (1e-5 × 100²).
+  `mass_matrix` includes them (they are part of a geared arm's M(q)); whether libfranka's
+  `mass()` includes the real arm's we have not checked.
 * **joint friction** (Coulomb level derived from the published model, viscous approximated): Gaz
-  et al. fit a sigmoid `φ1/(1 + e^{−φ2 (q̇ + φ3)}) − φ1/(1 + e^{−φ2 φ3})` per joint; its levels for
-  large |q̇| are ±φ1/2 (to within the small offset φ3), so the Coulomb friction (MuJoCo's
-  `frictionloss`, a soft dry-friction constraint with the time constant of models.py) is
-  `COULOMB` = φ1/2 = 0.15-0.64 N m. The sigmoid's slope at q̇ = 0 (0.7-2 N m s/rad) is the
-  smoothed Coulomb step, not viscous friction, and the paper has no viscous term; the viscous
+  et al. fit a sigmoid `φ1/(1 + e^{−φ2 (q̇ + φ3)}) − φ1/(1 + e^{−φ2 φ3})` per joint (φ1 published,
+  `FRICTION_PHI1`); its levels for large |q̇| are φ1 (1 − s) and −φ1 s, s = 1/(1 + e^{−φ2 φ3}) =
+  0.39-0.56 by joint: an asymmetric dry friction. MuJoCo's `frictionloss` (a soft dry-friction
+  constraint, with the time constant of models.py) is symmetric, so `COULOMB` is the mean of the
+  two magnitudes, φ1/2 = 0.15-0.64 N m; the asymmetry (up to ±0.12 N m, joint 3) and the
+  sigmoid's smooth zero crossing are dropped. The sigmoid's slope at q̇ = 0 (0.7-2 N m s/rad) is
+  that smoothed step, not viscous friction, and the paper fits no viscous term; the viscous
   friction (`damping`) is a moderate approximation, `VISCOUS` = 0.5 N m s/rad on the large
   drives and 0.2 on the small ones. `friction=False` removes both.
 * **the tool** (invented): a rigid rod of `tool_length` (default 0.1 m) along the flange's z
@@ -47,8 +50,8 @@ Written from published parameters, not from any robot description file:
   in front of the base and half a metre up, where the tool Jacobian at the initial contact is as
   well conditioned as at the ready pose: σ_max/σ_min of the 6×7 J (metres and radians) is 8.3
   there against 8.2 at the ready pose, and 9.4, 12, 17 at heights 0.45, 0.40, 0.35 m; every
-  joint is at least 0.58 rad (joint 4) from its limits; see `nominal_configuration`) whose outward normal (out of the surface, towards the robot) is
-  `n = (−cos α, 0, sin α)`, α = 45° by default: the 2-link arm's wall of MODEL §5, with its plane's
+  joint is at least 0.58 rad (joint 4) from its limits; see `nominal_configuration`) whose
+  outward normal (out of the surface, towards the robot) is `n = (−cos α, 0, sin α)`, α = 45° by default: the 2-link arm's wall of MODEL §5, with its plane's
   vertical y mapped to z, and its normal n̂ (which points *into* that wall) reversed. The tangents
   are `t1 = (sin α, 0, cos α)` (in the x-z plane, up the slope) and `t2 = n × t1 = (0, 1, 0)`.
   Like models.py's wall it is a spatial tendon from the tool tip to an anchor `ANCHOR_DISTANCE`
@@ -65,7 +68,10 @@ contact wrench, all in the base frame, with
 
     M(q) q̈ + C(q, q̇) q̇ + G(q) = τ + Jᵀ(q) w + τ_f,
 
-w the surface's force (and zero torque) on the tool at its tip, τ_f the joint friction.
+w the surface's force (and zero torque) on the tool at its tip, τ_f the joint friction. A real
+robot has no true wrench: libfranka's nearest value is its estimate `O_F_ext_hat_K`, whose sign
+convention (force on the robot or by it) and reference point must be checked against libfranka's
+documentation before one stands in for the other; we have not checked it.
 """
 
 from __future__ import annotations
