@@ -33,8 +33,8 @@ Written from published parameters, not from any robot description file:
   `FRICTION_PHI1`); its levels for large |q̇| are φ1 (1 − s) and −φ1 s, s = 1/(1 + e^{−φ2 φ3}) =
   0.39-0.56 by joint: an asymmetric dry friction. MuJoCo's `frictionloss` (a soft dry-friction
   constraint, with the time constant of models.py) is symmetric, so `COULOMB` is the mean of the
-  two magnitudes, φ1/2 = 0.15-0.64 N m; the asymmetry (up to ±0.12 N m, joint 3) and the
-  sigmoid's smooth zero crossing are dropped. The sigmoid's slope at q̇ = 0 (0.7-2 N m s/rad) is
+  two magnitudes, φ1/2 = 0.15-0.64 N m (each level within 0.074 N m of it, joint 3's the
+  farthest); the asymmetry and the sigmoid's smooth zero crossing are dropped. The sigmoid's slope at q̇ = 0 (0.7-2 N m s/rad) is
   that smoothed step, not viscous friction, and the paper fits no viscous term; the viscous
   friction (`damping`) is a moderate approximation, `VISCOUS` = 0.5 N m s/rad on the large
   drives and 0.2 on the small ones. `friction=False` removes both.
