@@ -43,6 +43,7 @@ pub mod integrate;
 pub mod label;
 pub mod lin;
 pub mod mass;
+pub mod ndof;
 pub mod plant;
 pub mod policy;
 pub mod profile;
