@@ -18,6 +18,7 @@ mod session;
 mod simulate;
 mod stability;
 mod sweep;
+mod task;
 mod threads;
 mod train;
 
@@ -96,5 +97,7 @@ fn _impadm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<session::FitnessEvaluator>()?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<controller::PyCommand>()?;
+    m.add_class::<task::TaskController>()?;
+    m.add_class::<task::TaskCommand>()?;
     Ok(())
 }
