@@ -16,7 +16,9 @@ The controller of a scenario for your own loop:
 >>> force = ctl.drive(cmd, 0.0, 0.0, 0.0, 0.0)                  # doctest: +SKIP
 
 Functions: resolve, simulate, sweep, evaluate, stability, train. Classes: Controller, Command, Result,
-TrainSession and FitnessEvaluator (training with the fitness computed elsewhere).
+TaskController and TaskCommand (the task-space controller for an arm of up to 7 joints fed with
+the robot's own model, docs/MODEL.md §18), TrainSession and FitnessEvaluator (training with the
+fitness computed elsewhere).
 Exceptions: ScenarioError (a ValueError), ControlError (a RuntimeError). See docs/PYTHON.md.
 
 On a Ray cluster: ``import impadm.ray`` (sweeps and training; docs/RAY.md).
@@ -29,6 +31,8 @@ from ._impadm import (
     FitnessEvaluator,
     Result,
     ScenarioError,
+    TaskCommand,
+    TaskController,
     TrainSession,
     __version__,
     evaluate,
@@ -46,6 +50,8 @@ __all__ = [
     "FitnessEvaluator",
     "Result",
     "ScenarioError",
+    "TaskCommand",
+    "TaskController",
     "TrainSession",
     "__version__",
     "evaluate",

@@ -307,3 +307,72 @@ class Controller:
         *,
         tangential: Optional[Tuple[float, float, float]] = None,
     ) -> None: ...
+
+#: A task axis: None (free), (M_d, D_d, K_d), or {inertia, stiffness, damping | damping_ratio}.
+Axis = Union[None, Tuple[float, float, float], Mapping[str, float]]
+#: What a robot provides each sample (docs/MODEL.md §18.0): q, dq, position, rotation, jacobian
+#: (6×N, linear rows then angular), jdot_qdot (optional), mass_matrix, coriolis, gravity.
+RobotState = Mapping[str, Union[Sequence[float], FloatArray]]
+
+class TaskCommand:
+    """What the task-space controller asks of the arm's drive for one sample."""
+
+    @property
+    def kind(self) -> Literal["effort", "setpoint", "blend"]: ...
+    @property
+    def weight(self) -> float: ...
+    @property
+    def effort(self) -> Optional[FloatArray]:
+        """Joint torques (N m) of an effort or a blend."""
+    @property
+    def position(self) -> Optional[FloatArray]:
+        """The joint set-point q_d (rad) of a set-point or a blend."""
+    @property
+    def velocity(self) -> Optional[FloatArray]:
+        """The set-point rate q̇_d (rad/s)."""
+
+class TaskController:
+    """The hybrid controller in task space for an arm of 1 to 7 joints, fed each sample with the
+    robot's own model (docs/MODEL.md §18); controller kind, policy, timing and command from an
+    arm scenario's run."""
+
+    name: str
+    sample_period: float
+    joints: int
+    def __init__(
+        self,
+        scenario: Scenario,
+        joints: int,
+        *,
+        frame: Union[Sequence[Sequence[float]], FloatArray],
+        contact: Union[Sequence[float], FloatArray],
+        posture_rest: Union[Sequence[float], FloatArray],
+        run: Union[str, int, None] = None,
+        set: Optional[Sequence[str]] = None,
+        contact_rotation: Union[Sequence[Sequence[float]], FloatArray, None] = None,
+        axes: Optional[Sequence[Axis]] = None,
+        kp: Union[float, Sequence[float], FloatArray, None] = None,
+        kv: Union[float, Sequence[float], FloatArray, None] = None,
+        posture_stiffness: float = 25.0,
+        posture_damping: float = 10.0,
+        ik_damping: float = 0.01,
+        joint_rate_limit: float = ...,
+        inertia_damping: float = 0.0,
+        feature_axes: Union[Sequence[Sequence[float]], FloatArray, None] = None,
+    ) -> None: ...
+    def update(
+        self,
+        t: float,
+        state: RobotState,
+        wrench: Union[Sequence[float], FloatArray],
+        reference: Union[None, Tuple[float, float, float], Mapping[str, Any]] = None,
+    ) -> TaskCommand: ...
+    def drive(self, cmd: TaskCommand, t: float, t_k: float, state: RobotState) -> FloatArray: ...
+    def reset(self) -> None: ...
+    @property
+    def duty(self) -> float: ...
+    @property
+    def phase(self) -> Literal["impedance", "admittance"]: ...
+    def features(
+        self, state: RobotState, wrench: Union[Sequence[float], FloatArray]
+    ) -> Tuple[float, float, float, float, float, float]: ...
