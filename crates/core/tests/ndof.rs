@@ -448,3 +448,51 @@ fn updates_do_not_allocate() {
         "impedance and admittance samples at n = 0.6"
     );
 }
+
+/// The safety layer runs around the task-space controller: transparent with every guard off, a
+/// NaN wrench is a fault with the fallback's impedance torque, and the effort limit holds.
+#[test]
+fn the_safety_layer_guards_the_task_space_controller() {
+    use impadm::safety::{SafetyParams, guarded};
+    let laws = NdofLaws::new(config7(0.01)).unwrap();
+    let spec: ControllerSpec = ControllerKind::Hybrid { duty: 0.6 }.into();
+    let timing = impadm::timing::Timing::NOMINAL;
+    let plain = AnyController::new(laws, &spec, &timing, impadm::arm::POLICY_INPUTS).unwrap();
+    let off = guarded(
+        laws,
+        &spec,
+        &timing,
+        impadm::arm::POLICY_INPUTS,
+        &SafetyParams::default(),
+    )
+    .unwrap();
+    let on_params = SafetyParams {
+        effort_limit: Some(15.0),
+        ..SafetyParams::default()
+    };
+    let on = guarded(laws, &spec, &timing, impadm::arm::POLICY_INPUTS, &on_params).unwrap();
+    let (mut plain, mut off, mut on) = (plain, off, on);
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let mut faulted = false;
+    for k in 0..100 {
+        let mut input = Input {
+            t: f64::from(k) * 1e-3,
+            kin: robot7(&mut rng),
+            force: Vector6::from_fn(|_, _| rng.random_range(-5.0..5.0)),
+            reference: TaskReference::along_normal(&laws.config().frame, 0.005, 0.0, 0.0),
+        };
+        let a = Controller::<NdofIo<7>>::update(&mut plain, &input).unwrap();
+        let b = Controller::<NdofIo<7>>::update(&mut off, &input).unwrap();
+        assert_eq!(a, b, "guards off: the commands pass through");
+        if k == 50 {
+            input.force[0] = f64::NAN;
+        }
+        match Controller::<NdofIo<7>>::update(&mut on, &input).unwrap() {
+            Command::Effort(e) => assert!(e.amax() <= 15.0 && e.iter().all(|v| v.is_finite())),
+            Command::Setpoint(s) => assert!(s.q.iter().all(|v| v.is_finite())),
+            Command::Blend { .. } => unreachable!(),
+        }
+        faulted |= on.last_fault().is_some();
+    }
+    assert!(faulted, "the NaN wrench latched a fault");
+}

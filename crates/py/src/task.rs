@@ -12,6 +12,7 @@ use impadm::ndof::{
 };
 use impadm::plant::{Command, Input};
 use impadm::profile::CommandProfile;
+use impadm::safety::{Guarded, SafetyParams, guarded};
 use impadm::target::TargetImpedance;
 use impadm_scenario::Setup;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3, Vector6};
@@ -28,6 +29,16 @@ fn array<const R: usize, const C: usize>(
     v: &Bound<'_, PyAny>,
     method: &str,
     name: &str,
+) -> PyResult<SMatrix<f64, R, C>> {
+    array_checked(v, method, name, true)
+}
+
+/// [`array`], finite or not when `finite` is false (for the safety layer to judge).
+fn array_checked<const R: usize, const C: usize>(
+    v: &Bound<'_, PyAny>,
+    method: &str,
+    name: &str,
+    finite: bool,
 ) -> PyResult<SMatrix<f64, R, C>> {
     let np = v.py().import("numpy")?;
     let a = np.call_method1("asarray", (v, "float64")).map_err(|_| {
@@ -57,7 +68,7 @@ fn array<const R: usize, const C: usize>(
     for i in 0..R {
         for j in 0..C {
             let x = if C == 1 { view[[i]] } else { view[[i, j]] };
-            if !x.is_finite() {
+            if finite && !x.is_finite() {
                 let at = if C == 1 {
                     format!("[{i}]")
                 } else {
@@ -83,7 +94,7 @@ fn item<'py>(state: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny
     })
 }
 
-fn robot_state<const N: usize>(state: &Bound<'_, PyAny>) -> PyResult<RobotState<N>> {
+fn robot_state<const N: usize>(state: &Bound<'_, PyAny>, finite: bool) -> PyResult<RobotState<N>> {
     let d = state.cast::<PyDict>().map_err(|_| {
         PyTypeError::new_err(format!(
             "update: state must be a dict of arrays (q, dq, position, rotation, jacobian, \
@@ -92,19 +103,20 @@ fn robot_state<const N: usize>(state: &Bound<'_, PyAny>) -> PyResult<RobotState<
         ))
     })?;
     let m = "update";
+    let f = finite;
     Ok(RobotState {
-        q: array::<N, 1>(&item(d, "q")?, m, "state[\"q\"]")?,
-        q_dot: array::<N, 1>(&item(d, "dq")?, m, "state[\"dq\"]")?,
-        position: array::<3, 1>(&item(d, "position")?, m, "state[\"position\"]")?,
-        rotation: array::<3, 3>(&item(d, "rotation")?, m, "state[\"rotation\"]")?,
-        jacobian: array::<6, N>(&item(d, "jacobian")?, m, "state[\"jacobian\"]")?,
+        q: array_checked::<N, 1>(&item(d, "q")?, m, "state[\"q\"]", f)?,
+        q_dot: array_checked::<N, 1>(&item(d, "dq")?, m, "state[\"dq\"]", f)?,
+        position: array_checked::<3, 1>(&item(d, "position")?, m, "state[\"position\"]", f)?,
+        rotation: array_checked::<3, 3>(&item(d, "rotation")?, m, "state[\"rotation\"]", f)?,
+        jacobian: array_checked::<6, N>(&item(d, "jacobian")?, m, "state[\"jacobian\"]", f)?,
         jdot_qdot: match d.get_item("jdot_qdot")? {
-            Some(v) if !v.is_none() => array::<6, 1>(&v, m, "state[\"jdot_qdot\"]")?,
+            Some(v) if !v.is_none() => array_checked::<6, 1>(&v, m, "state[\"jdot_qdot\"]", f)?,
             _ => Vector6::zeros(),
         },
-        mass: array::<N, N>(&item(d, "mass_matrix")?, m, "state[\"mass_matrix\"]")?,
-        coriolis: array::<N, 1>(&item(d, "coriolis")?, m, "state[\"coriolis\"]")?,
-        gravity: array::<N, 1>(&item(d, "gravity")?, m, "state[\"gravity\"]")?,
+        mass: array_checked::<N, N>(&item(d, "mass_matrix")?, m, "state[\"mass_matrix\"]", f)?,
+        coriolis: array_checked::<N, 1>(&item(d, "coriolis")?, m, "state[\"coriolis\"]", f)?,
+        gravity: array_checked::<N, 1>(&item(d, "gravity")?, m, "state[\"gravity\"]", f)?,
     })
 }
 
@@ -156,7 +168,8 @@ fn axis(v: &Bound<'_, PyAny>, k: usize) -> PyResult<Option<TargetImpedance>> {
 
 /// The controller of `N` joints with the scenario's command along the frame's normal.
 struct TaskOf<const N: usize> {
-    controller: AnyController<NdofLaws<N>, NdofIo<N>>,
+    controller: Guarded<NdofLaws<N>, NdofIo<N>, AnyController<NdofLaws<N>, NdofIo<N>>>,
+    guarded: bool,
     laws: NdofLaws<N>,
     servo: JointServo<N>,
     frame: TaskFrame,
@@ -318,6 +331,11 @@ fn from_py<const N: usize>(
 ///   §18.3.
 /// * `feature_axes`: the two base-frame unit vectors the duty policy's features are taken
 ///   along (the planar arm's x and y).
+///
+/// The scenario's `[safety]` (docs/MODEL.md §17) guards it as it guards `impadm.Controller`:
+/// with a guard on, `update` takes non-finite measurements as faults (the fallback: the impedance
+/// law on the last good inputs), `force_time=` for the stale-force check; `fault`,
+/// `clear_fault()`.
 #[pyclass(module = "impadm._impadm")]
 pub struct TaskController {
     inner: Inner,
@@ -345,6 +363,7 @@ struct Parts<'a, 'py> {
     sample_period: f64,
     spec: impadm::control::ControllerSpec,
     timing: impadm::timing::Timing,
+    safety: SafetyParams,
     command: CommandProfile,
     run: String,
 }
@@ -378,10 +397,17 @@ fn build<const N: usize>(p: &Parts<'_, '_>) -> PyResult<Box<TaskOf<N>>> {
         ScenarioError::new_err(format!("TaskController (run \"{}\"): {e}", p.run))
     };
     let laws = NdofLaws::new(cfg).map_err(invalid)?;
-    let controller = AnyController::new(laws, &p.spec, &p.timing, impadm::arm::POLICY_INPUTS)
-        .map_err(invalid)?;
+    let controller = guarded(
+        laws,
+        &p.spec,
+        &p.timing,
+        impadm::arm::POLICY_INPUTS,
+        &p.safety,
+    )
+    .map_err(invalid)?;
     Ok(Box::new(TaskOf {
         controller,
+        guarded: !p.safety.is_off(),
         laws,
         servo,
         frame: p.frame,
@@ -446,20 +472,26 @@ impl<const N: usize> TaskOf<N> {
         state: &Bound<'_, PyAny>,
         wrench: &Bound<'_, PyAny>,
         reference: Option<&Bound<'_, PyAny>>,
+        force_time: Option<f64>,
     ) -> PyResult<TaskCommand> {
+        // With a guard on the safety layer judges non-finite measurements.
+        let finite = !self.guarded;
         let input = Input {
             t,
-            kin: robot_state::<N>(state)?,
-            force: array::<6, 1>(wrench, "update", "wrench")?,
+            kin: robot_state::<N>(state, finite)?,
+            force: array_checked::<6, 1>(wrench, "update", "wrench", finite)?,
             reference: self.reference(reference, t)?,
         };
-        let cmd = self.controller.update(&input).map_err(|e| {
-            ControlError::new_err(format!(
-                "update at t = {t}: the inverse kinematics failed at a singular configuration \
+        let cmd = self
+            .controller
+            .update_stamped(&input, force_time.unwrap_or(t))
+            .map_err(|e| {
+                ControlError::new_err(format!(
+                    "update at t = {t}: the inverse kinematics failed at a singular configuration \
                  (tool at [{}, {}, …] m); set ik_damping > 0",
-                e.position[0], e.position[1]
-            ))
-        })?;
+                    e.position[0], e.position[1]
+                ))
+            })?;
         Ok(to_py(&cmd))
     }
 
@@ -595,6 +627,7 @@ impl TaskController {
             sample_period: s.sim.timing.sample_period,
             spec: run.controller.clone(),
             timing: s.sim.timing,
+            safety: s.safety,
             command: s.command.clone(),
             run: run.name.clone(),
         };
@@ -615,7 +648,7 @@ impl TaskController {
         })
     }
 
-    /// update(t, state, wrench, reference=None) -> TaskCommand
+    /// update(t, state, wrench, reference=None, *, force_time=None) -> TaskCommand
     ///
     /// One sample. `state` is a dict of what the robot provides, in the base frame: q, dq
     /// (joints), position (3, the tool point), rotation (3×3), jacobian (6×joints: linear rows
@@ -624,22 +657,52 @@ impl TaskController {
     /// the MEASURED wrench on the tool at the tool point, base frame (force, then torque).
     /// `reference` is None (the scenario's command at t along the frame's first axis), a tuple
     /// (x0, v0, a0) along it, or a dict (position, rotation, velocity, acceleration,
-    /// angular_velocity, angular_acceleration). A singular inverse kinematics (ik_damping = 0)
-    /// raises ControlError; a non-finite input, ValueError.
-    #[pyo3(signature = (t, state, wrench, reference=None))]
+    /// angular_velocity, angular_acceleration). Unguarded, a singular inverse kinematics
+    /// (ik_damping = 0) raises ControlError and a non-finite input ValueError; guarded, both are
+    /// faults (see `fault`), and `force_time` (default t) is when the wrench was measured.
+    #[pyo3(signature = (t, state, wrench, reference=None, *, force_time=None))]
     fn update(
         &mut self,
         t: f64,
         state: &Bound<'_, PyAny>,
         wrench: &Bound<'_, PyAny>,
         reference: Option<&Bound<'_, PyAny>>,
+        force_time: Option<f64>,
     ) -> PyResult<TaskCommand> {
         if !t.is_finite() {
             return Err(PyValueError::new_err(format!(
                 "update: t = {t} is not finite"
             )));
         }
-        for_joints!(&mut self.inner, c => c.update(t, state, wrench, reference))
+        for_joints!(&mut self.inner, c => c.update(t, state, wrench, reference, force_time))
+    }
+
+    /// Whether the scenario's `[safety]` has a guard on (then non-finite or stale
+    /// measurements are faults of the safety layer, not exceptions; MODEL §17).
+    #[getter]
+    fn guarded(&self) -> bool {
+        for_joints!(&self.inner, c => c.guarded)
+    }
+
+    /// The safety layer's latched fault as a dict (`kind`, `time`), or None.
+    #[getter]
+    fn fault<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        match for_joints!(&self.inner, c => c.controller.fault()) {
+            None => Ok(None),
+            Some(f) => {
+                let d = PyDict::new(py);
+                d.set_item("kind", f.kind.name())?;
+                d.set_item("time", f.time)?;
+                Ok(Some(d))
+            }
+        }
+    }
+
+    /// Clears a latched fault; the controller restarts from the next measurement.
+    fn clear_fault(&mut self) {
+        for_joints!(&mut self.inner, c => {
+            c.controller.clear_fault();
+        })
     }
 
     /// drive(cmd, t, t_k, state) -> ndarray(joints)
@@ -693,7 +756,7 @@ impl TaskController {
         for_joints!(&self.inner, c => {
             let input = Input {
                 t: 0.0,
-                kin: robot_state(state)?,
+                kin: robot_state(state, true)?,
                 force: array::<6, 1>(wrench, "features", "wrench")?,
                 reference: TaskReference::at_rest(c.frame.contact(), c.frame.contact_rotation()),
             };

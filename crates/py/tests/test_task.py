@@ -228,3 +228,27 @@ def test_a_singular_undamped_inverse_kinematics_is_a_control_error():
     with pytest.raises(impadm.ControlError, match="singular"):
         for k in range(3):
             task.update(k * 1e-3, frame_rows_dependent, np.zeros(6))
+
+
+def test_the_safety_layer_guards_the_task_controller():
+    sc = arm_scenario({"kind": "hybrid", "duty": 0.5})
+    sc["safety"] = {"effort_limit": 25.0, "stale_after": 0.003}
+    frame = np.eye(3)
+    rot = {"inertia": 0.05, "stiffness": 50.0, "damping_ratio": 0.9}
+    task = impadm.TaskController(sc, 7, frame=frame, contact=[0.5, 0, 0.5], contact_rotation=np.diag([1.0, -1.0, -1.0]), posture_rest=np.zeros(7), axes=[(1.0, 14.0, 100.0), (1.0, 14.0, 100.0), None, rot, rot, rot], kp=2e4, kv=60.0)
+    assert task.guarded
+    rng = np.random.default_rng(6)
+    state = redundant_state(rng)
+    cmd = task.update(0.0, state, np.zeros(6))
+    assert task.fault is None and np.abs(cmd.effort).max() <= 25.0
+    bad = np.zeros(6)
+    bad[2] = np.nan
+    cmd = task.update(1e-3, state, bad)  # a fault, not an exception
+    assert task.fault["kind"] == "force" and cmd.kind == "effort" and np.all(np.isfinite(cmd.effort))
+    task.clear_fault()
+    assert task.fault is None
+    task.update(2e-3, state, np.zeros(6), force_time=-0.01)  # 12 ms old
+    assert task.fault["kind"] == "stale"
+    # Unguarded, the same NaN is a ValueError that names the component.
+    with pytest.raises(ValueError, match=r"wrench\[2\] = NaN is not finite"):
+        seven({"kind": "impedance"}).update(0.0, state, bad)

@@ -293,3 +293,68 @@ impl<const N: usize> SwitchedLaws<NdofIo<N>> for NdofLaws<N> {
         ]
     }
 }
+
+impl<const N: usize> crate::safety::GuardSignals for NdofIo<N> {
+    type Coord = SVector<f64, N>;
+    #[inline]
+    fn kinematics_finite(k: &RobotState<N>) -> bool {
+        k.is_finite()
+    }
+    #[inline]
+    fn reference_finite(r: &TaskReference) -> bool {
+        r.is_finite()
+    }
+    #[inline]
+    fn split(s: &JointSetpoint<N>) -> (SVector<f64, N>, SVector<f64, N>) {
+        (s.q, s.q_dot)
+    }
+    #[inline]
+    fn join(q: SVector<f64, N>, q_dot: SVector<f64, N>) -> JointSetpoint<N> {
+        JointSetpoint { q, q_dot }
+    }
+}
+
+/// The desired impedance per task axis; a retarget keeps which axes are free.
+impl<const N: usize> crate::safety::Retarget for NdofLaws<N> {
+    type Target = [Option<crate::target::TargetImpedance>; 6];
+    fn target(&self) -> Self::Target {
+        self.cfg.axes
+    }
+    /// Rebuilds the per-axis models for `target` (no allocation). An axis `target` gives no
+    /// impedance for stays as it was.
+    fn set_target(&mut self, target: Self::Target) {
+        for (k, t) in target.iter().enumerate() {
+            if let (Some(t), Some(_)) = (t, self.cfg.axes[k]) {
+                self.cfg.axes[k] = Some(*t);
+                self.zoh[k] = Some(Zoh2::new(
+                    t.inertia,
+                    t.damping,
+                    t.stiffness,
+                    self.cfg.sample_period,
+                ));
+            }
+        }
+    }
+    fn blend(a: &Self::Target, b: &Self::Target, s: f64) -> Self::Target {
+        let mut out = *a;
+        for k in 0..6 {
+            if let (Some(x), Some(y)) = (a[k], b[k]) {
+                out[k] = Some(crate::target::TargetImpedance {
+                    inertia: x.inertia + s * (y.inertia - x.inertia),
+                    damping: x.damping + s * (y.damping - x.damping),
+                    stiffness: x.stiffness + s * (y.stiffness - x.stiffness),
+                });
+            }
+        }
+        out
+    }
+    fn check(target: &Self::Target) -> Result<(), ParamError> {
+        for (k, t) in target.iter().enumerate() {
+            if let Some(t) = t {
+                t.validate()
+                    .map_err(|e| e.within(&format!("target.axes[{k}]")))?;
+            }
+        }
+        Ok(())
+    }
+}
