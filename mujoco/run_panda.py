@@ -151,8 +151,8 @@ def main() -> int:
     chk = px.checks(duration=4.0 if args.quick else 10.0)
     chk_claims = px.check_claims(chk)
     two_link = px.two_link_map()
-    files = plots(out, m, two_link, traces)
     seconds = time.perf_counter() - start
+    files = ["fixed_n.svg", "optimal_n.svg"] + (["time_varying_n.svg", "time_varying_error.svg"] if traces else [])
 
     lines = [
         "# The 7-DOF arm in MuJoCo: impadm's task-space hybrid controller",
@@ -244,6 +244,7 @@ def main() -> int:
         "plots": files,
     }
     (out / "results.json").write_text(json.dumps(results, indent=1, default=float))
+    plots(out, m, two_link, traces)
     held = sum(c["holds"] for c in fixed_claims + adapt_claims + chk_claims)
     total = len(fixed_claims + adapt_claims + chk_claims)
     print(f"{out / 'index.md'}: {held} of {total} claims hold ({seconds:.0f} s)")

@@ -348,3 +348,8 @@ __all__ = [
     "time_varying",
     "two_link_map",
 ]
+
+
+def profile_stiffness(t: float) -> float:
+    """k_e(t) of the softening surface (`TIME_VARYING`)."""
+    return pc.profile(TIME_VARYING)(t)

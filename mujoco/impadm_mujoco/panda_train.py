@@ -51,6 +51,24 @@ def weights_file(parameters, path: Path, provenance: dict | None = None) -> Path
     return path
 
 
+def provenance(summary: dict) -> dict:
+    """`summary` in the weights file's provenance fields (docs/TRAINING.md)."""
+    return {
+        "source": summary["source"],
+        "optimizer": {"kind": "cmaes", "via": summary["optimizer"], "population": summary["population"], "generations": summary["generations"], "start": summary["start"]},
+        "seed": summary["seed"],
+        "training_set": summary["training_set"],
+        "fitness": summary["F"],
+        "evaluations": summary["evaluations"],
+        "wall_time_s": round(summary["seconds"], 1),
+        "date": time.strftime("%Y-%m-%d", time.gmtime()),
+        "notes": (
+            f"costs per stiffness {summary['costs']}; found at generation {summary['found_at_generation']}; "
+            f"the start (weights/arm) had F = {summary['F_of_start']:.6e}, costs {summary['costs_of_start']}"
+        ),
+    }
+
+
 def _fitness_job(args):
     parameters, stiffnesses, step, duration, noise_seed = args
     with tempfile.TemporaryDirectory() as d:
@@ -124,6 +142,6 @@ def train(out: Path, *, generations: int = 20, population: int = 12, seed: int =
         "costs_of_start": base_costs,
         "seconds": time.perf_counter() - start,
     }
-    weights_file(best[1], out / "weights.json", summary)
+    weights_file(best[1], out / "weights.json", provenance(summary))
     (out / "log.csv").write_text("\n".join(log) + "\n")
     return summary

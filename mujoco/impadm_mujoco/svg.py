@@ -36,7 +36,10 @@ def _fmt(v: float, log: bool) -> str:
 
 def line_chart(series, *, title: str, xlabel: str, ylabel: str, logx: bool = False, logy: bool = False, width: int = 760, height: int = 380, markers: bool = True) -> str:
     """`series`: a list of (label, xs, ys); None or non-finite points are gaps."""
-    left, right, top, bottom = 70, 230, 34, 50
+    # The legend sits right of the axes, as wide as its longest label (about 7 px a character).
+    right = max(150, 44 + 7 * max(len(label) for label, _, _ in series))
+    left, top, bottom = 70, 34, 50
+    width = max(width, left + right + 360)
     pw, ph = width - left - right, height - top - bottom
     pts = [(x, y) for _, xs, ys in series for x, y in zip(xs, ys) if y is not None and math.isfinite(y) and (not logy or y > 0)]
     if not pts:
