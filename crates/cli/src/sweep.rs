@@ -6,11 +6,11 @@ mod optimal;
 use crate::output::Staging;
 use anyhow::{Context, Result, anyhow, bail};
 use impadm_scenario::sweep::{
-    Axis, Grid, Optimum, PointResult, PointRow, Summary, Timing, check_duty_axis, points_csv,
-    run_names, run_point, stiffness_duty,
+    Axis, Engine, Grid, Optimum, PointRow, Summary, Timing, check_duty_axis, points_csv, run_names,
+    run_points, stiffness_duty_rows,
 };
 use impadm_scenario::{Override, Scenario, load_str_at};
-use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -46,6 +46,14 @@ pub struct Args {
     /// (docs/SCENARIO.md, "Limits").
     #[arg(long)]
     pub allow_large: bool,
+    /// Simulate every run on the scalar simulator, one run at a time (the reference), instead
+    /// of the default: the lane kernels for every point whose runs they reproduce (a fixed
+    /// duty, pure impedance or admittance, or a network, on the bilateral spring at a constant
+    /// stiffness, without safety guards, sensor glitches, the averaged hybrid or the reset at
+    /// n = 1), the scalar simulator for the others. The files are the same either way but for
+    /// the costs' last digits (about 1e-12 relative; docs/SWEEP.md).
+    #[arg(long)]
+    pub scalar: bool,
 }
 
 pub fn run(args: &Args) -> Result<()> {
@@ -158,13 +166,19 @@ pub fn run_counted(args: &Args, counter: Option<&ProgressBar>) -> Result<()> {
         )
     };
     let sim_started = Instant::now();
-    let results: Vec<Result<PointResult>> = pool.install(|| {
-        points
-            .par_iter()
-            .map(run_point)
-            .progress_with(bar.clone())
-            .collect()
-    });
+    let engine = if args.scalar {
+        Engine::Scalar
+    } else {
+        Engine::Lanes
+    };
+    // The bar counts points; the runs report as they finish.
+    let total_runs: usize = points.iter().map(|p| p.runs.len()).sum::<usize>().max(1);
+    let runs_done = std::sync::atomic::AtomicUsize::new(0);
+    let done = |n: usize| {
+        let r = runs_done.fetch_add(n, std::sync::atomic::Ordering::Relaxed) + n;
+        bar.set_position((r * points.len() / total_runs) as u64);
+    };
+    let results = pool.install(|| run_points(&points, engine, &done));
     if counter.is_none() {
         bar.finish_and_clear();
     }
@@ -176,8 +190,8 @@ pub fn run_counted(args: &Args, counter: Option<&ProgressBar>) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
 
     let title = points[0].title.clone().unwrap_or_else(|| stem.clone());
-    let rows: Vec<PointRow> = results.iter().map(PointRow::from).collect();
-    let optimum = stiffness_duty(&grid, &results);
+    let rows: Vec<PointRow> = results;
+    let optimum = stiffness_duty_rows(&grid, &rows);
     let summary = Summary::new(
         path.display().to_string(),
         title.clone(),

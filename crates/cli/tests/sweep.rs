@@ -295,7 +295,9 @@ fn the_arm_sweeps_too() {
     assert!(downs[0] == downs[1] && downs[1] == downs[2], "{p}");
 }
 
-/// The shipped maps are what the sweep of docs/SWEEP.md writes (checked at three stiffnesses).
+/// The shipped maps are what the sweep of docs/SWEEP.md writes (checked at three stiffnesses):
+/// byte for byte on the scalar path that wrote them; on the lane kernels (the default) the same
+/// stiffnesses and duties, the costs to 1e-9 relative.
 #[test]
 fn the_shipped_maps_are_the_sweeps_optimum() {
     for (plant, file) in [("mass", "mass_optimal.csv"), ("arm", "arm_optimal.csv")] {
@@ -305,21 +307,50 @@ fn the_shipped_maps_are_the_sweeps_optimum() {
         let ks: Vec<f64> = map.points().map(|p| p.0).collect();
         assert_eq!(ks.len(), 321, "maps/{file}");
         assert_eq!((ks[0], ks[320]), (10.0, 3210.0), "maps/{file}");
+        let grid = [
+            "--grid",
+            "environment.stiffness=10,1500,3200",
+            "--grid",
+            "controller.duty=0:1:0.05",
+        ];
         let tmp = tempfile::tempdir().unwrap();
+        let scalar = tmp.path().join("scalar");
+        let mut args = grid.to_vec();
+        args.push("--scalar");
         sweep_ok(
             &scenario(&format!("sweep_{plant}_steps.toml")),
-            tmp.path(),
-            &[
-                "--grid",
-                "environment.stiffness=10,1500,3200",
-                "--grid",
-                "controller.duty=0:1:0.05",
-            ],
+            &scalar,
+            &args,
         );
-        for line in read(&tmp.path().join("optimal.csv")).lines().skip(1) {
+        for line in read(&scalar.join("optimal.csv")).lines().skip(1) {
             assert!(
                 shipped.lines().any(|l| l == line),
-                "maps/{file} lacks the sweep's row {line}"
+                "maps/{file} lacks the scalar sweep's row {line}"
+            );
+        }
+        let lanes = tmp.path().join("lanes");
+        sweep_ok(
+            &scenario(&format!("sweep_{plant}_steps.toml")),
+            &lanes,
+            &grid,
+        );
+        let fields = |l: &str| -> (String, String, f64) {
+            let v: Vec<&str> = l.split(',').collect();
+            (v[0].into(), v[1].into(), v[2].parse().unwrap())
+        };
+        for line in read(&lanes.join("optimal.csv")).lines().skip(1) {
+            let (k, n, c) = fields(line);
+            let row = shipped
+                .lines()
+                .skip(1)
+                .map(fields)
+                .find(|r| r.0 == k)
+                .unwrap_or_else(|| panic!("maps/{file} lacks k_e = {k}"));
+            assert_eq!(row.1, n, "maps/{file} at k_e = {k}: the duty");
+            assert!(
+                (row.2 - c).abs() <= 1e-9 * c.abs(),
+                "maps/{file} at k_e = {k}: cost {} vs the lanes' {c}",
+                row.2
             );
         }
     }

@@ -175,7 +175,7 @@ fn mass_states_on(simd: SimdPath) {
             .map(|c| lane_duty(c, spec.stiffness, period))
             .collect();
         let mut states = vec![Vec::new(); lanes.len()];
-        kernel.block::<MASS_WIDTH_AVX512, _>(r, &lanes, |_, x, v, alive| {
+        kernel.block::<MASS_WIDTH_AVX512, _>(r, &lanes, |_, x, v, _, alive| {
             for (i, s) in states.iter_mut().enumerate() {
                 if alive[i] {
                     s.push((x.0[i], v.0[i]));
@@ -279,7 +279,7 @@ fn arm_states_on(simd: SimdPath, set: &TrainingSet, cands: &[Candidate]) {
             .map(|c| lane_duty(c, spec.stiffness, period))
             .collect();
         let mut states = vec![Vec::new(); lanes.len()];
-        kernel.block(r, &lanes, |_, x, alive| {
+        kernel.block(r, &lanes, |_, x, _, alive| {
             for (i, s) in states.iter_mut().enumerate() {
                 if alive[i] {
                     s.push([x[0].0[i], x[1].0[i], x[2].0[i], x[3].0[i]]);

@@ -473,6 +473,7 @@ pub(super) fn sweep_plant(ctx: &Ctx, section: &str, plant: &str) -> Result<std::
             threads: None,
             quiet: true,
             allow_large: false,
+            scalar: false,
         },
         Some(&bar),
     )?;

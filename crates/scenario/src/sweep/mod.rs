@@ -2,8 +2,11 @@
 //! the grid, each point's result, and for a stiffness × duty grid the optimal fixed duty per
 //! stiffness (thesis §4.3, figs 4.7 and 5.8). The CLI adds threads, files and plots.
 
+mod batch;
 mod files;
 mod grid;
+
+pub use batch::{Engine, lane_runs, run_points};
 
 pub use files::{
     AxisSummary, OptimalSummary, PointRow, RunRow, Summary, Timing, parse_label, points_csv,

@@ -16,7 +16,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::vmath::{ROTATE_LIMIT, atan2, rotate, sin_cos};
-use super::{LaneDuty, LaneResult};
+use super::{LaneDuty, LaneResult, reference_ok};
 use crate::arm::{ArmDynamics, ArmSetup, SINGULAR_DET, Trig};
 use crate::contact::Contact;
 use crate::integrate::Zoh2;
@@ -30,6 +30,7 @@ use rand::RngExt;
 use rand::SeedableRng;
 use rand::rngs::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
 
 /// Lanes per block.
@@ -284,6 +285,9 @@ struct Run {
     cmd: Vec<[f64; 6]>,
     /// `σ z` per sample and component.
     noise: Vec<[f64; 2]>,
+    /// The first sample at which the reference is non-finite or beyond the divergence bound
+    /// (the scalar loop's [`crate::error::Fault::Reference`]): every lane stops there.
+    ref_fault: Option<usize>,
 }
 
 /// The arm kernel for the setups of a training set.
@@ -368,8 +372,9 @@ impl ArmKernel {
             bound: sim.divergence_bound,
             q0: [first.initial[0], first.initial[1]],
         };
+        // Each run's reference, command and noise, in parallel (a sweep has hundreds).
         let runs = setups
-            .iter()
+            .par_iter()
             .map(|s| {
                 assert!(
                     differs_only_in_environment(s, first),
@@ -395,11 +400,12 @@ impl ArmKernel {
         self.simd
     }
 
-    /// Simulates run `run` for up to `WIDTH` policies, calling `observe(k, state, alive)` with
-    /// `[q1, q2, q̇1, q̇2]` at every sample that is measured.
+    /// Simulates run `run` for up to `WIDTH` policies, calling `observe(k, state, e, alive)`
+    /// with `[q1, q2, q̇1, q̇2]` and the normal error `e = x − x_r` the cost sums at every
+    /// sample that is measured.
     ///
     /// Both paths ([`SimdPath`]) run the same lane operations: the results are bit-identical.
-    pub fn block<O: FnMut(usize, &[L; 4], &M)>(
+    pub fn block<O: FnMut(usize, &[L; 4], &L, &M)>(
         &self,
         run: usize,
         duties: &[LaneDuty],
@@ -418,7 +424,7 @@ impl ArmKernel {
 
     /// [`Self::block`]'s body, inlined into the dispatching function of each path.
     #[inline(always)]
-    fn block_body<O: FnMut(usize, &[L; 4], &M)>(
+    fn block_body<O: FnMut(usize, &[L; 4], &L, &M)>(
         &self,
         run: usize,
         duties: &[LaneDuty],
@@ -442,6 +448,7 @@ impl ArmKernel {
         let mut last_imp: M = [false; WIDTH];
         let mut start = [0u32; WIDTH];
         let mut alive: M = [true; WIDTH];
+        let mut failed: M = [false; WIDTH];
         let mut samples = [0usize; WIDTH];
         let (mut sum, mut first, mut last) = (L::splat(0.0), L::splat(0.0), L::splat(0.0));
         let mut tr = trig(q1, q2);
@@ -463,13 +470,15 @@ impl ArmKernel {
             // Divergence: a non-finite state or a normal displacement beyond the bound.
             let pos = c.links.position(&tr);
             let xe = c.normal[0] * (pos.0 - c.contact[0]) + c.normal[1] * (pos.1 - c.contact[1]);
+            // The reference leaving the bound ends every lane (as the scalar loop).
+            let ref_bad = r.ref_fault == Some(k);
             let mut bad: M = [false; WIDTH];
             for i in 0..WIDTH {
                 let finite = q1.0[i].is_finite()
                     && q2.0[i].is_finite()
                     && w1.0[i].is_finite()
                     && w2.0[i].is_finite();
-                bad[i] = !(finite && xe.0[i].abs() <= c.bound);
+                bad[i] = !(finite && xe.0[i].abs() <= c.bound) || ref_bad;
             }
             if any(&bad) {
                 for i in 0..WIDTH {
@@ -496,8 +505,8 @@ impl ArmKernel {
             if !any(&alive) {
                 break;
             }
-            observe(k, &[q1, q2, w1, w2], &alive);
             let err = xe - r.xr[k];
+            observe(k, &[q1, q2, w1, w2], &err, &alive);
             let e2 = err * err;
             if k == 0 {
                 first = e2;
@@ -600,6 +609,7 @@ impl ArmKernel {
                     if adm[i] && !ok[i] && alive[i] {
                         // A control fault ends the run at this sample (counted, not costed).
                         alive[i] = false;
+                        failed[i] = true;
                     }
                 }
                 let trd = trig(qd.0, qd.1);
@@ -693,6 +703,7 @@ impl ArmKernel {
                     }
                 }),
                 samples: samples[i],
+                failed: failed[i],
             };
         }
         out
@@ -742,7 +753,7 @@ struct ArmBlock<'a, O> {
     observe: O,
 }
 
-impl<O: FnMut(usize, &[L; 4], &M)> Job for ArmBlock<'_, O> {
+impl<O: FnMut(usize, &[L; 4], &L, &M)> Job for ArmBlock<'_, O> {
     type Out = [LaneResult; WIDTH];
     #[inline(always)]
     fn run(self) -> Self::Out {
@@ -873,8 +884,12 @@ impl Run {
         let mut reference = Reference::new(task.target);
         let mut xr = Vec::with_capacity(n + 1);
         let mut cmd = Vec::with_capacity(n);
+        let mut ref_fault = None;
         for k in 0..=n {
             xr.push(reference.position());
+            if ref_fault.is_none() && !reference_ok(&reference, sim.divergence_bound) {
+                ref_fault = Some(k);
+            }
             if k == n {
                 break;
             }
@@ -912,6 +927,7 @@ impl Run {
             xr,
             cmd,
             noise,
+            ref_fault,
         }
     }
 }

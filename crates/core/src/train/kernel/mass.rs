@@ -22,7 +22,7 @@
 // Lane loops index several arrays in step: the index form is what vectorises, and reads best.
 #![allow(clippy::needless_range_loop)]
 
-use super::{LaneDuty, LaneResult};
+use super::{LaneDuty, LaneResult, reference_ok};
 use crate::contact::Contact;
 use crate::integrate::Zoh2;
 use crate::mass::MassSetup;
@@ -36,6 +36,7 @@ use rand::RngExt;
 use rand::SeedableRng;
 use rand::rngs::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use rayon::prelude::*;
 
 /// Lanes per full block on the AVX-512 path: four 512-bit registers per value, so the
 /// out-of-order core has independent chains to overlap (measured best in BENCHMARKS.md).
@@ -85,6 +86,9 @@ struct Run {
     cmd: Vec<Ref1>,
     /// `σ z_k`, `k = 0 … N` (empty without noise).
     noise: Vec<f64>,
+    /// The first sample at which the reference is non-finite or beyond the divergence bound
+    /// (the scalar loop's [`crate::error::Fault::Reference`]): every lane stops there.
+    ref_fault: Option<usize>,
 }
 
 /// The 1-DOF kernel for a list of setups (one per training run; they must share everything but
@@ -145,8 +149,9 @@ impl MassKernel {
             bound: sim.divergence_bound,
         };
         debug_assert_eq!(laws.target, g);
+        // Each run's reference, command and noise, in parallel (a sweep has hundreds).
         let runs = setups
-            .iter()
+            .par_iter()
             .map(|s| {
                 assert!(
                     differs_only_in_environment(s, first),
@@ -180,10 +185,11 @@ impl MassKernel {
         }
     }
 
-    /// Simulates run `run` for up to `W` policies (`duties`), calling `observe(k, x, v, alive)`
-    /// at every sample that is measured. `W` is [`Self::width`] for full blocks and [`NARROW`]
+    /// Simulates run `run` for up to `W` policies (`duties`), calling
+    /// `observe(k, x, v, e, alive)` at every sample that is measured, `e = x − x_r` the error
+    /// the cost sums. `W` is [`Self::width`] for full blocks and [`NARROW`]
     /// for a population's remainder; any width and either path compute the same numbers.
-    pub fn block<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Mask<W>)>(
+    pub fn block<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Lanes<W>, &Mask<W>)>(
         &self,
         run: usize,
         duties: &[LaneDuty],
@@ -202,7 +208,7 @@ impl MassKernel {
 
     /// [`Self::block`]'s body, inlined into the dispatching function of each path.
     #[inline(always)]
-    fn block_body<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Mask<W>)>(
+    fn block_body<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Lanes<W>, &Mask<W>)>(
         &self,
         run: usize,
         duties: &[LaneDuty],
@@ -248,9 +254,12 @@ impl MassKernel {
         let (cv_imp, cv_adm) = (c.neg_cv * c.inv_m, (c.neg_cv - c.kv) * c.inv_m);
         for k in 0..=n {
             // Divergence: a lane that leaves the bound or turns non-finite stops counting.
+            // The reference leaving the bound ends every lane (as the scalar loop, after the
+            // plant's check).
+            let ref_bad = r.ref_fault == Some(k);
             let mut bad: Mask<W> = [false; W];
             for i in 0..W {
-                bad[i] = !(x.0[i].abs() <= c.bound && v.0[i].is_finite());
+                bad[i] = !(x.0[i].abs() <= c.bound && v.0[i].is_finite()) || ref_bad;
             }
             if any(&bad) {
                 for i in 0..W {
@@ -270,9 +279,9 @@ impl MassKernel {
             if !any(&alive) {
                 break;
             }
-            observe(k, &x, &v, &alive);
             // Cost (eq 4.1, trapezoid): the sum of e², with the first and last terms kept.
             let err = x - r.xr[k];
+            observe(k, &x, &v, &err, &alive);
             let e2 = err * err;
             if k == 0 {
                 first = e2;
@@ -377,6 +386,7 @@ impl MassKernel {
                     }
                 }),
                 samples: samples[i],
+                failed: false,
             };
         }
         out
@@ -391,7 +401,9 @@ struct MassBlock<'a, const W: usize, O> {
     observe: O,
 }
 
-impl<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Mask<W>)> Job for MassBlock<'_, W, O> {
+impl<const W: usize, O: FnMut(usize, &Lanes<W>, &Lanes<W>, &Lanes<W>, &Mask<W>)> Job
+    for MassBlock<'_, W, O>
+{
     type Out = [LaneResult; W];
     #[inline(always)]
     fn run(self) -> Self::Out {
@@ -415,8 +427,12 @@ impl Run {
         let mut reference = Reference::new(task.target);
         let mut xr = Vec::with_capacity(n + 1);
         let mut cmd = Vec::with_capacity(n);
+        let mut ref_fault = None;
         for k in 0..=n {
             xr.push(reference.position());
+            if ref_fault.is_none() && !reference_ok(&reference, sim.divergence_bound) {
+                ref_fault = Some(k);
+            }
             if k == n {
                 break;
             }
@@ -450,6 +466,7 @@ impl Run {
             xr,
             cmd,
             noise,
+            ref_fault,
         }
     }
 }

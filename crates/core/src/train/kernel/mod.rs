@@ -7,6 +7,7 @@
 
 mod arm;
 mod mass;
+mod runs;
 pub mod vmath;
 
 pub use arm::{ArmKernel, WIDTH as ARM_WIDTH};
@@ -14,6 +15,8 @@ pub use mass::{
     MassKernel, NARROW as MASS_NARROW, WIDTH_AVX512 as MASS_WIDTH_AVX512,
     WIDTH_PORTABLE as MASS_WIDTH_PORTABLE,
 };
+
+pub use runs::{LaneOutcome, lane_duty_of, simulate_lanes};
 
 use super::fitness::{Candidate, Evaluation, simulate_set};
 use super::set::{PlantTemplate, TrainingSet};
@@ -39,6 +42,29 @@ pub struct LaneResult {
     pub cost: Option<f64>,
     /// Samples measured before the run ended (as [`crate::sim::Outcome::samples`]).
     pub samples: usize,
+    /// Whether a control fault ended it (the arm's set-point outside the workspace or
+    /// singular: [`crate::error::Fault::Control`]) rather than a divergence.
+    pub failed: bool,
+}
+
+/// The blocks `(first lane, width)` that hold `n` lanes: full blocks of `wide`, then the
+/// remainder in blocks of `narrow` (so 200 candidates fill 200 lanes rather than 224).
+fn lane_blocks(n: usize, wide: usize, narrow: usize) -> Vec<(usize, usize)> {
+    let full = n / wide;
+    let mut blocks: Vec<(usize, usize)> = (0..full).map(|g| (g * wide, wide)).collect();
+    let mut start = full * wide;
+    while start < n {
+        blocks.push((start, narrow));
+        start += narrow;
+    }
+    blocks
+}
+
+/// Whether the reference is finite and inside the divergence bound, as the scalar loop checks
+/// it at every sample.
+fn reference_ok(r: &crate::reference::Reference, bound: f64) -> bool {
+    let x = r.position();
+    x.is_finite() && r.velocity().is_finite() && x.abs() <= bound
 }
 
 /// The plant-specific kernel.
@@ -125,13 +151,7 @@ impl BatchFitness {
             Kernel::Mass(k) => (k.width(), MASS_NARROW),
             Kernel::Arm(_) => (ARM_WIDTH, ARM_WIDTH),
         };
-        let full = candidates.len() / wide;
-        let mut blocks: Vec<(usize, usize)> = (0..full).map(|g| (g * wide, wide)).collect();
-        let mut start = full * wide;
-        while start < candidates.len() {
-            blocks.push((start, narrow));
-            start += narrow;
-        }
+        let blocks = lane_blocks(candidates.len(), wide, narrow);
         // (first candidate, run, the block's lanes), blocks × runs in parallel.
         let results: Vec<(usize, usize, Vec<LaneResult>)> = (0..blocks.len() * runs)
             .into_par_iter()
@@ -140,15 +160,15 @@ impl BatchFitness {
                 let l = lanes(start, w, r);
                 let res = match (&self.kernel, w) {
                     (Kernel::Mass(k), MASS_WIDTH_AVX512) => k
-                        .block::<MASS_WIDTH_AVX512, _>(r, &l, |_, _, _, _| {})
+                        .block::<MASS_WIDTH_AVX512, _>(r, &l, |_, _, _, _, _| {})
                         .to_vec(),
                     (Kernel::Mass(k), MASS_WIDTH_PORTABLE) => k
-                        .block::<MASS_WIDTH_PORTABLE, _>(r, &l, |_, _, _, _| {})
+                        .block::<MASS_WIDTH_PORTABLE, _>(r, &l, |_, _, _, _, _| {})
                         .to_vec(),
-                    (Kernel::Mass(k), _) => {
-                        k.block::<MASS_NARROW, _>(r, &l, |_, _, _, _| {}).to_vec()
-                    }
-                    (Kernel::Arm(k), _) => k.block(r, &l, |_, _, _| {}).to_vec(),
+                    (Kernel::Mass(k), _) => k
+                        .block::<MASS_NARROW, _>(r, &l, |_, _, _, _, _| {})
+                        .to_vec(),
+                    (Kernel::Arm(k), _) => k.block(r, &l, |_, _, _, _| {}).to_vec(),
                 };
                 (start, r, res)
             })
