@@ -83,10 +83,10 @@ def plots(out: Path, m: dict, two_link: dict, traces: dict | None) -> list[str]:
     )
     files.append("optimal_n.svg")
     if traces:
-        t = traces["t"]
+        t = traces["t"][:-1]  # the last sample issues no command (its duty is not one)
         (out / "time_varying_n.svg").write_text(
             line_chart(
-                [(name, t, list(tr["duty"])) for name, tr in traces["runs"].items()] + [("k_e(t) / 5000", t, [px.profile_stiffness(x) / 5000 for x in t])],
+                [(name, t, list(tr["duty"][:-1])) for name, tr in traces["runs"].items()] + [("k_e(t) / 5000", t, [px.profile_stiffness(x) / 5000 for x in t])],
                 title="Softening surface (4500 → 300 N/m at 0.5 s): the duty n(t)",
                 xlabel="t (s)",
                 ylabel="n",
@@ -95,7 +95,7 @@ def plots(out: Path, m: dict, two_link: dict, traces: dict | None) -> list[str]:
         )
         (out / "time_varying_error.svg").write_text(
             line_chart(
-                [(name, t, list(1e3 * (tr["position"] - tr["reference"]))) for name, tr in traces["runs"].items()],
+                [(name, t, list(1e3 * (tr["position"] - tr["reference"])[:-1])) for name, tr in traces["runs"].items()],
                 title="Softening surface: the error x − x_r along n̂",
                 xlabel="t (s)",
                 ylabel="mm",

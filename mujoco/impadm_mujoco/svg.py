@@ -39,7 +39,7 @@ def line_chart(series, *, title: str, xlabel: str, ylabel: str, logx: bool = Fal
     # The legend sits right of the axes, as wide as its longest label (about 7 px a character).
     right = max(150, 44 + 7 * max(len(label) for label, _, _ in series))
     left, top, bottom = 70, 34, 50
-    width = max(width, left + right + 360)
+    width = max(width, left + right + 520)
     pw, ph = width - left - right, height - top - bottom
     pts = [(x, y) for _, xs, ys in series for x, y in zip(xs, ys) if y is not None and math.isfinite(y) and (not logy or y > 0)]
     if not pts:

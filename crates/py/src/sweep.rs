@@ -8,8 +8,8 @@ use crate::input;
 use crate::simulate::Progress;
 use crate::{ScenarioError, threads};
 use impadm_scenario::sweep::{
-    Axis, Grid, PointRow, RunRow, Summary, Timing, check_duty_axis, parse_label, points_csv,
-    run_names, run_point, stiffness_duty_rows,
+    Axis, Engine, Grid, PointRow, RunRow, Summary, Timing, check_duty_axis, parse_label,
+    points_csv, run_names, stiffness_duty_rows,
 };
 use impadm_scenario::{Override, Scenario};
 use numpy::{PyArray1, PyArray2};
@@ -180,15 +180,13 @@ fn run_points(
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Vec<PointRow>> {
     let mut p = Progress::new(py, progress, points.len());
-    let chunk = (pool.current_num_threads() * 4).max(8);
+    // Chunks large enough for the lane kernels to fill their blocks (the points a kernel does
+    // not reproduce run one at a time, as the CLI's sweep does), small enough for Ctrl-C.
+    let chunk = (pool.current_num_threads() * 64).max(256);
     let mut rows: Vec<PointRow> = Vec::with_capacity(points.len());
     for (c, part) in points.chunks(chunk).enumerate() {
         let done: Vec<anyhow::Result<PointRow>> = py.detach(|| {
-            pool.install(|| {
-                part.par_iter()
-                    .map(|s| run_point(s).map(|r| PointRow::from(&r)))
-                    .collect()
-            })
+            pool.install(|| impadm_scenario::sweep::run_points(part, Engine::Lanes, &|_| {}))
         });
         for (j, r) in done.into_iter().enumerate() {
             let i = offset + c * chunk + j;
