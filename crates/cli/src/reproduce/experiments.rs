@@ -25,6 +25,11 @@ pub fn all() -> Vec<Experiment> {
             super::reference::section,
         ),
         ("optimal", "optimal fixed duty", optimal_map),
+        (
+            "period",
+            "the map against the switching period",
+            super::period_maps::section,
+        ),
         ("full_duty", "the reset at n = 1", super::full_duty::section),
         ("averaged", "averaged control", super::averaged::section),
         ("trained", "trained policy", super::trained::section),

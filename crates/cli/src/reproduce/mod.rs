@@ -9,6 +9,7 @@ mod fresh_seeds;
 mod full_duty;
 mod heldout;
 mod nominal;
+mod period_maps;
 mod profiles;
 mod reference;
 mod report;
@@ -46,7 +47,7 @@ pub struct Args {
     /// of the scenarios that use them are kept in `DIR/retrained/`.
     #[arg(long)]
     pub retrain: bool,
-    /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, averaged, trained, heldout, estimation, varying,
+    /// Run only these sections (comma-separated ids: fixed, reference, optimal, period, full_duty, averaged, trained, heldout, estimation, varying,
     /// robustness, specialised, profiles, stability, contact, safety).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,
