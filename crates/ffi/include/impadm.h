@@ -10,6 +10,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
+// The largest number of joints of a task-space controller: the arrays of
+// `impadm_robot_state`, `impadm_task_params` and `impadm_task_command` have room for this many;
+// only the first `joints` entries (`6·joints` of the Jacobian, `joints²` of the mass matrix)
+// are read or written.
+#define IMPADM_MAX_JOINTS 7
+
 // What a call returned. `IMPADM_OK` is 0; every other value is an error, with a message from
 // `impadm_last_error_message`.
 typedef enum impadm_status {
@@ -25,7 +31,8 @@ typedef enum impadm_status {
   IMPADM_ERROR_NO_SUCH_RUN = 4,
   // A parameter (struct field or argument) is invalid.
   IMPADM_ERROR_INVALID_PARAMETER = 5,
-  // The handle controls the other plant (a mass call on an arm handle or the reverse).
+  // The handle controls the other plant (a mass call on an arm handle or the reverse), or a
+  // task-space controller was asked of a mass scenario's run.
   IMPADM_ERROR_WRONG_PLANT = 6,
   // A measurement, time or reference was NaN or infinite; the controller was not updated. With
   // a safety guard on, only a non-finite time is this (a bad measurement is a fault instead).
@@ -94,6 +101,11 @@ typedef enum impadm_fault_kind {
 // An opaque controller. Create it with `impadm_controller_new_from_scenario` or
 // `impadm_mass_*_new`, free it with `impadm_controller_free`. One thread at a time.
 typedef struct impadm_controller impadm_controller;
+
+// An opaque task-space controller (any arm of 1 to 7 joints). Create it with
+// `impadm_task_controller_new_from_scenario`, free it with `impadm_task_controller_free`. One
+// thread at a time.
+typedef struct impadm_task_controller impadm_task_controller;
 
 // The parameters of a 1-DOF controller created without a scenario. Fill it with
 // `impadm_mass_params_nominal` (the thesis's values) and change what differs.
@@ -214,6 +226,110 @@ typedef struct impadm_guard_activity {
   // Faults that cleared (by `recover_after` or `impadm_controller_clear_fault`).
   uint64_t recoveries;
 } impadm_guard_activity;
+
+// The parameters of a task-space controller (`impadm_task_controller_new_from_scenario`): the
+// task frame, the desired impedance of each task axis, the drive's joint servo, the posture
+// task and the inverse kinematics (docs/MODEL.md §18). Fill it with
+// `impadm_task_params_default` and change what differs. Entries past `joints` are ignored.
+typedef struct impadm_task_params {
+  // The number of joints `N`, 1 to `IMPADM_MAX_JOINTS`.
+  int32_t joints;
+  // The task axes `W` (base frame), 3×3 row-major with the axes as **columns**: axis `k` is
+  // `(frame[k], frame[3 + k], frame[6 + k])`. Orthonormal, determinant +1 (to 1e-6). The first
+  // axis is the interaction direction (a surface's normal pointing into it); the features,
+  // the cost and the 1-D reference are along it. Default: the identity.
+  double frame[9];
+  // The contact point `p_c` (m, base frame): the task's origin. Default 0.
+  double contact[3];
+  // The contact orientation `R_c`, 3×3 row-major (`R_c(i, j) = contact_rotation[3 i + j]`),
+  // the orientation the angular task coordinates are measured from. Default: the identity.
+  double contact_rotation[9];
+  // Per task axis (0–2 linear along the frame's axes, 3–5 angular about them): nonzero for a
+  // **free** axis (no desired impedance: left to the posture task and the environment; its
+  // `axis_inertia`, `axis_damping`, `axis_stiffness` are ignored). Axis 0 must not be free.
+  // Default: the first `min(joints, 6)` axes controlled, the others free.
+  int32_t axis_free[6];
+  // `M_d` per controlled axis (kg for linear axes, kg m² for angular ones). Default: 1 (linear),
+  // 0.05 (angular).
+  double axis_inertia[6];
+  // `D_d` per controlled axis (N s/m; N m s/rad). Default: a damping ratio of 0.7 (linear,
+  // `2·0.7·sqrt(100·1)` = 14) and 0.9 (angular, `2·0.9·sqrt(50·0.05)` ≈ 2.85).
+  double axis_damping[6];
+  // `K_d` per controlled axis (N/m; N m/rad). Default: 100 (linear, the thesis's), 50
+  // (angular).
+  double axis_stiffness[6];
+  // `K_p` of the drive's joint servo per joint (N m/rad). Default 1e6 (the planar arm's stiff
+  // inner loop): set your drive's, the transfer inverts this servo.
+  double kp[IMPADM_MAX_JOINTS];
+  // `K_v` of the drive's joint servo per joint (N m s/rad). Default 500 (the planar arm's).
+  double kv[IMPADM_MAX_JOINTS];
+  // `q_rest` of the null-space posture task per joint (rad). Default 0: set it.
+  double posture_rest[IMPADM_MAX_JOINTS];
+  // `K_n` of the posture task (1/s², > 0). Default 25.
+  double posture_stiffness;
+  // `D_n` of the posture task (1/s, >= 0). Default 10.
+  double posture_damping;
+  // `λ` of the admittance phase's damped-least-squares inverse kinematics (m, rad; >= 0; 0 is
+  // exact, and a singular Jacobian then an error). Default 0.01.
+  double ik_damping;
+  // The largest joint rate the admittance set-point may ask for (rad/s, > 0); `INFINITY`
+  // for none. Default `INFINITY`.
+  double joint_rate_limit;
+  // `μ` added to the task-space inverse inertia before the impedance law inverts it (1/kg,
+  // >= 0; 0 is exact computed torque). Default 0.
+  double inertia_damping;
+  // The two base-frame unit vectors `a = feature_axes[0..3]`, `b = feature_axes[3..6]` the
+  // duty policy's features are taken along (`a·(p − p_c), a·ṗ, a·F̃, b·(p − p_c), b·ṗ, b·F̃`,
+  // the planar arm's `x, ẋ, F_x, y, ẏ, F_y`). Default: `x` and `y`.
+  double feature_axes[6];
+} impadm_task_params;
+
+// What the robot provides at a sample (docs/MODEL.md §18.0), in the base frame, for a
+// controller of `joints` = `N` joints: the dynamics are `M q̈ + c + g = τ + Jᵀ w`. Fixed-size
+// arrays; only the first `N` entries of the joint vectors, `6·N` of `jacobian` and `N·N` of
+// `mass_matrix` are read (the rest may hold anything).
+typedef struct impadm_robot_state {
+  // `q` (rad), `q[0..N]`.
+  double q[IMPADM_MAX_JOINTS];
+  // `q̇` (rad/s), `dq[0..N]`.
+  double dq[IMPADM_MAX_JOINTS];
+  // The tool point `p` (m).
+  double position[3];
+  // The tool's orientation `R`, 3×3 row-major: `R(i, j) = rotation[3 i + j]` (its columns are
+  // the tool axes in the base frame).
+  double rotation[9];
+  // The tool point's Jacobian `J`, 6×N **row-major, packed** (row stride `N`):
+  // `J(r, c) = jacobian[r · N + c]`, rows 0–2 the linear velocity, rows 3–5 the angular
+  // velocity (`(ṗ, ω) = J q̇`). For `N = 7` it is `double J[6][7]`. (libfranka's
+  // `zeroJacobian` is column-major: transpose it.)
+  double jacobian[42];
+  // The bias acceleration `J̇ q̇` (linear then angular); zeros if the robot gives none.
+  double jdot_qdot[6];
+  // The joint-space mass matrix `M(q)`, N×N row-major, packed: `M(i, j) =
+  // mass_matrix[i · N + j]` (symmetric positive definite).
+  double mass_matrix[49];
+  // The Coriolis and centrifugal torque `c = C(q, q̇) q̇` (N m), `coriolis[0..N]`.
+  double coriolis[IMPADM_MAX_JOINTS];
+  // The gravity torque `g(q)` (N m), `gravity[0..N]`.
+  double gravity[IMPADM_MAX_JOINTS];
+} impadm_robot_state;
+
+// A task-space controller's command in joint space. Only the fields of `kind` are meaningful;
+// the others are 0, and so are the entries past `joints` (but `weight`, the admittance share:
+// 0 for an effort, 1 for a set-point). In every case the drive's torque is
+// `(1 − weight) · effort + weight · servo(q, q_dot)`, `impadm_task_servo_torque`.
+typedef struct impadm_task_command {
+  // Effort, set-point or blend.
+  enum impadm_command_kind kind;
+  // The admittance share: 0 (effort), 1 (set-point), `n ∈ (0, 1)` (blend).
+  double weight;
+  // Joint torques (N m), for `IMPADM_COMMAND_EFFORT` and `IMPADM_COMMAND_BLEND`.
+  double effort[IMPADM_MAX_JOINTS];
+  // The set-point `q_d(t_k)` (rad), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
+  double q[IMPADM_MAX_JOINTS];
+  // Its rate `q̇_d` (rad/s): the servo tracks `q + q_dot · (t − t_k)` over the sample.
+  double q_dot[IMPADM_MAX_JOINTS];
+} impadm_task_command;
 
 #ifdef __cplusplus
 extern "C" {
@@ -514,6 +630,176 @@ enum impadm_status impadm_mass_retarget(struct impadm_controller *h,
 enum impadm_status impadm_arm_retarget(struct impadm_controller *h,
                                        const double *normal,
                                        const double *tangential);
+
+// Fills `*out` with the defaults for an arm of `joints` joints (1 to `IMPADM_MAX_JOINTS`),
+// documented on each field of `impadm_task_params`: the identity frame at the origin, the first
+// `min(joints, 6)` task axes controlled (linear: `M_d` 1 kg, `K_d` 100 N/m, damping ratio 0.7;
+// angular: 0.05 kg m², 50 N m/rad, 0.9), the planar arm's servo (`K_p` 1e6, `K_v` 500 per
+// joint), posture at `q = 0` with `K_n` 25, `D_n` 10, `λ` 0.01, no rate limit, `μ` 0, features
+// along `x` and `y`. Entries past `joints` are 0. Set at least the frame, the contact point
+// and orientation, the posture's rest and the servo gains of your arm.
+//
+// # Safety
+// `out` points to writable memory for an `impadm_task_params`.
+enum impadm_status impadm_task_params_default(int32_t joints, struct impadm_task_params *out);
+
+// Creates the task-space controller for an arm of `params->joints` joints from one run of an
+// **arm** scenario (TOML text): the run's controller kind and duty policy, its timing, its
+// `[command]` (the 1-D command a NULL reference stands for, along the frame's first axis from
+// the contact point) and its `[safety]`; the task (frame, axes, servo, posture, inverse
+// kinematics) from `*params`, checked (an invalid field is `IMPADM_ERROR_INVALID_PARAMETER`
+// naming `impadm_task_params.<field>` and the value). `run_name` NULL takes the first run; a
+// mass scenario's run is `IMPADM_ERROR_WRONG_PLANT`. On failure `*out` is unchanged.
+//
+// # Safety
+// `toml_text` (and `run_name` unless NULL) are NUL-terminated strings; `params` points to a
+// valid `impadm_task_params`; `out` points to writable memory for a pointer.
+enum impadm_status impadm_task_controller_new_from_scenario(const char *toml_text,
+                                                            const char *run_name,
+                                                            const struct impadm_task_params *params,
+                                                            struct impadm_task_controller **out);
+
+// As `impadm_task_controller_new_from_scenario`, from a scenario file (UTF-8 path): files it
+// names are relative to the file's folder.
+//
+// # Safety
+// `path` (and `run_name` unless NULL) are NUL-terminated strings; `params` points to a valid
+// `impadm_task_params`; `out` points to writable memory for a pointer.
+enum impadm_status impadm_task_controller_new_from_scenario_file(const char *path,
+                                                                 const char *run_name,
+                                                                 const struct impadm_task_params *params,
+                                                                 struct impadm_task_controller **out);
+
+// Frees a task-space handle (NULL is ignored). The handle must not be used afterwards.
+//
+// # Safety
+// `h` is NULL or a live handle, freed once.
+void impadm_task_controller_free(struct impadm_task_controller *h);
+
+// Returns the controller to its state before the first update (the policy's estimates, the
+// safety layer's fault, filter, limiter and counters too). Real-time: no allocation.
+//
+// # Safety
+// `h` is a live handle.
+enum impadm_status impadm_task_controller_reset(struct impadm_task_controller *h);
+
+// The number of joints the handle was made for.
+//
+// # Safety
+// `h` is a live handle; `out` points to a writable `int32_t`.
+enum impadm_status impadm_task_controller_joints(const struct impadm_task_controller *h,
+                                                 int32_t *out);
+
+// The duty cycle in effect at the last update (quantised; 0 for impedance, 1 for admittance).
+//
+// # Safety
+// `h` is a live handle; `out` points to a writable double.
+enum impadm_status impadm_task_controller_duty(const struct impadm_task_controller *h, double *out);
+
+// The phase of the last update (impedance before the first).
+//
+// # Safety
+// `h` is a live handle; `out` points to writable memory for an `impadm_phase`.
+enum impadm_status impadm_task_controller_phase(const struct impadm_task_controller *h,
+                                                enum impadm_phase *out);
+
+// The sample period `T` (s) of the scenario's run: call the update every `T`.
+//
+// # Safety
+// `h` is a live handle; `out` points to a writable double.
+enum impadm_status impadm_task_controller_sample_period(const struct impadm_task_controller *h,
+                                                        double *out);
+
+// The switching period `δ` (s), a whole multiple of `T`.
+//
+// # Safety
+// `h` is a live handle; `out` points to a writable double.
+enum impadm_status impadm_task_controller_switching_period(const struct impadm_task_controller *h,
+                                                           double *out);
+
+// One sample of the task-space controller: time `t` (s), what the robot provides
+// (`*state`, base frame, see `impadm_robot_state`), the measured wrench on the tool at the tool
+// point `wrench[6]` (base frame: force N, then torque N m; `M q̈ + c + g = τ + Jᵀ wrench`), and
+// the command `reference[3] = {x_0, ẋ_0, ẍ_0}` along the frame's first axis from the contact
+// point (NULL: the scenario's command at `t`). Writes the joint command to `*out`. Real-time
+// on success: no allocation, lock or system call. With no safety guard on, a non-finite input
+// is `IMPADM_ERROR_NON_FINITE_INPUT` naming it (`state.jacobian[9]`), the controller
+// unchanged, and a singular inverse kinematics (`ik_damping` 0) `IMPADM_ERROR_SINGULAR`; with a
+// guard on (the scenario's `[safety]`) both latch a fault instead, the fallback's command is
+// written and the status is `IMPADM_OK` (`t` must still be finite).
+//
+// # Safety
+// `h` is a live handle; `state` points to an `impadm_robot_state`; `wrench` to six doubles;
+// `reference` is NULL or points to three doubles; `out` to writable memory for an
+// `impadm_task_command`.
+enum impadm_status impadm_task_update(struct impadm_task_controller *h,
+                                      double t,
+                                      const struct impadm_robot_state *state,
+                                      const double *wrench,
+                                      const double *reference,
+                                      struct impadm_task_command *out);
+
+// As `impadm_task_update`, with the time `force_time` (s, the clock of `t`) at which the wrench
+// was measured: with `stale_after` set, an older one latches an `IMPADM_FAULT_STALE` fault.
+//
+// # Safety
+// As `impadm_task_update`.
+enum impadm_status impadm_task_update_stamped(struct impadm_task_controller *h,
+                                              double t,
+                                              const struct impadm_robot_state *state,
+                                              const double *wrench,
+                                              double force_time,
+                                              const double *reference,
+                                              struct impadm_task_command *out);
+
+// The drive's torque for the command `*cmd` (of this handle, `impadm_task_update`'s) at
+// `elapsed = t − t_k` seconds into the sample, for the measured `q[joints]`, `dq[joints]` and the
+// robot's `bias[joints] = c + g` (N m), into `torque_out[joints]`: the held `effort` of
+// `IMPADM_COMMAND_EFFORT`; the joint servo `K_p (q_d + q̇_d elapsed − q) − K_v q̇ + bias` of a
+// set-point (`impadm_task_params.kp`, `kv`: the servo the transfer inverts); for a blend
+// `(1 − weight) effort + weight servo`. For a drive that takes torques only, at its own rate
+// between samples. The inputs a kind uses must be finite (`IMPADM_ERROR_NON_FINITE_INPUT`);
+// an invalid `kind` is `IMPADM_ERROR_INVALID_PARAMETER`. Real-time.
+//
+// # Safety
+// `h` is a live handle; `cmd` points to an `impadm_task_command`; `q`, `dq`, `bias` each to
+// `joints` doubles; `torque_out` to `joints` writable doubles.
+enum impadm_status impadm_task_servo_torque(const struct impadm_task_controller *h,
+                                            const struct impadm_task_command *cmd,
+                                            double elapsed,
+                                            const double *q,
+                                            const double *dq,
+                                            const double *bias,
+                                            double *torque_out);
+
+// The safety layer's latched fault (as `impadm_controller_fault`): `active` 0 when none.
+//
+// # Safety
+// `h` is a live handle; `out` points to writable memory for an `impadm_safety_fault`.
+enum impadm_status impadm_task_controller_fault(const struct impadm_task_controller *h,
+                                                struct impadm_safety_fault *out);
+
+// Clears a latched fault (nothing when none): the controller restarts, reset, from the next
+// update. Does not allocate.
+//
+// # Safety
+// `h` is a live handle.
+enum impadm_status impadm_task_controller_clear_fault(struct impadm_task_controller *h);
+
+// How often each guard acted since creation or the last reset (as
+// `impadm_controller_guard_activity`).
+//
+// # Safety
+// `h` is a live handle; `out` points to writable memory for an `impadm_guard_activity`.
+enum impadm_status impadm_task_controller_guard_activity(const struct impadm_task_controller *h,
+                                                         struct impadm_guard_activity *out);
+
+// The guards in use: the scenario's `[safety]` (0 = off). Read-only for a task handle.
+//
+// # Safety
+// `h` is a live handle; `out` points to writable memory for an `impadm_safety_params`.
+enum impadm_status impadm_task_controller_safety(const struct impadm_task_controller *h,
+                                                 struct impadm_safety_params *out);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -51,7 +51,7 @@ unsafe fn handle_ref<'a>(h: *const impadm_controller) -> Result<&'a Handle, Fail
 ///
 /// # Safety
 /// `p` is NULL or points to a valid, aligned `T`.
-unsafe fn read<T: Copy>(p: *const T, what: &str) -> Result<T, Failure> {
+pub(crate) unsafe fn read<T: Copy>(p: *const T, what: &str) -> Result<T, Failure> {
     // SAFETY: the caller's promise above; `as_ref` turns NULL into `None`.
     unsafe { p.as_ref() }
         .copied()
@@ -71,7 +71,7 @@ unsafe fn read2(p: *const f64, what: &str) -> Result<[f64; 2], Failure> {
 ///
 /// # Safety
 /// `p` is NULL or points to writable, aligned memory for a `T` (it need not be initialised).
-unsafe fn write<T>(p: *mut T, value: T, what: &str) -> Result<(), Failure> {
+pub(crate) unsafe fn write<T>(p: *mut T, value: T, what: &str) -> Result<(), Failure> {
     if p.is_null() {
         return Err(Failure::null(what));
     }
@@ -98,7 +98,7 @@ unsafe fn reference(p: *const impadm_ref1) -> Result<Option<Ref1>, Failure> {
 ///
 /// # Safety
 /// `p` is NULL or points to a NUL-terminated string that stays valid during the call.
-unsafe fn string<'a>(p: *const c_char, what: &str) -> Result<&'a str, Failure> {
+pub(crate) unsafe fn string<'a>(p: *const c_char, what: &str) -> Result<&'a str, Failure> {
     if p.is_null() {
         return Err(Failure::null(what));
     }
@@ -127,7 +127,7 @@ unsafe fn hand_out(out: *mut *mut impadm_controller, h: Handle) -> Result<(), Fa
 
 /// `Ok` if every value is finite (the error path names the first that is not).
 #[inline]
-fn finite(values: &[f64], names: &'static [&'static str]) -> Result<(), Failure> {
+pub(crate) fn finite(values: &[f64], names: &'static [&'static str]) -> Result<(), Failure> {
     if values.iter().all(|v| v.is_finite()) {
         return Ok(());
     }
@@ -661,7 +661,7 @@ unsafe fn mass_update(
 
 /// With a guard on, a command that is not finite (the fallback's too) is not sent.
 #[inline]
-fn no_safe_command(values: &[f64], t: f64) -> Result<(), Failure> {
+pub(crate) fn no_safe_command(values: &[f64], t: f64) -> Result<(), Failure> {
     if values.iter().all(|v| v.is_finite()) {
         return Ok(());
     }
@@ -944,7 +944,7 @@ fn safety_from_c(p: &impadm_safety_params) -> SafetyParams {
     }
 }
 
-fn safety_to_c(p: &SafetyParams) -> impadm_safety_params {
+pub(crate) fn safety_to_c(p: &SafetyParams) -> impadm_safety_params {
     let z = |v: Option<f64>| v.unwrap_or(0.0);
     impadm_safety_params {
         effort_limit: z(p.effort_limit),
@@ -1022,7 +1022,7 @@ pub unsafe extern "C" fn impadm_controller_fault(
     })
 }
 
-fn fault_to_c(f: Option<SafetyFault>) -> impadm_safety_fault {
+pub(crate) fn fault_to_c(f: Option<SafetyFault>) -> impadm_safety_fault {
     use impadm_fault_kind::*;
     let Some(f) = f else {
         return impadm_safety_fault {

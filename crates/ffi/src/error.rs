@@ -24,7 +24,8 @@ pub enum impadm_status {
     IMPADM_ERROR_NO_SUCH_RUN = 4,
     /// A parameter (struct field or argument) is invalid.
     IMPADM_ERROR_INVALID_PARAMETER = 5,
-    /// The handle controls the other plant (a mass call on an arm handle or the reverse).
+    /// The handle controls the other plant (a mass call on an arm handle or the reverse), or a
+    /// task-space controller was asked of a mass scenario's run.
     IMPADM_ERROR_WRONG_PLANT = 6,
     /// A measurement, time or reference was NaN or infinite; the controller was not updated. With
     /// a safety guard on, only a non-finite time is this (a bad measurement is a fault instead).

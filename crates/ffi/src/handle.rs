@@ -271,6 +271,29 @@ fn control(e: ControlError) -> Failure {
     )
 }
 
+/// Run `run` (or the first run) of a loaded scenario.
+pub(crate) fn choose_run<'a>(
+    scenario: &'a impadm_scenario::Scenario,
+    run: Option<&str>,
+) -> Result<&'a impadm_scenario::Run, Failure> {
+    let chosen = match run {
+        None => scenario.runs.first(),
+        Some(name) => scenario.runs.iter().find(|r| r.name == name),
+    };
+    let Some(chosen) = chosen else {
+        let names: Vec<&str> = scenario.runs.iter().map(|r| r.name.as_str()).collect();
+        return Err(Failure::new(
+            IMPADM_ERROR_NO_SUCH_RUN,
+            format!(
+                "the scenario has no run named \"{}\" (runs: {})",
+                run.unwrap_or(""),
+                names.join(", ")
+            ),
+        ));
+    };
+    Ok(chosen)
+}
+
 impl Handle {
     /// The handle of run `run` (or the first run) of a scenario text; files it names are
     /// relative to the current folder.
@@ -292,21 +315,7 @@ impl Handle {
         scenario: &impadm_scenario::Scenario,
         run: Option<&str>,
     ) -> Result<Self, Failure> {
-        let chosen = match run {
-            None => scenario.runs.first(),
-            Some(name) => scenario.runs.iter().find(|r| r.name == name),
-        };
-        let Some(run) = chosen else {
-            let names: Vec<&str> = scenario.runs.iter().map(|r| r.name.as_str()).collect();
-            return Err(Failure::new(
-                IMPADM_ERROR_NO_SUCH_RUN,
-                format!(
-                    "the scenario has no run named \"{}\" (runs: {})",
-                    run.unwrap_or(""),
-                    names.join(", ")
-                ),
-            ));
-        };
+        let run = choose_run(scenario, run)?;
         Ok(match &run.setup {
             Setup::Mass(s) => Handle::Mass(MassController::new(s, &run.controller)?),
             Setup::Arm(s) => Handle::Arm(ArmController::new(s, &run.controller)?),

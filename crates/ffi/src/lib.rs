@@ -25,10 +25,13 @@
 mod api;
 mod error;
 mod handle;
+mod task;
+mod task_api;
 
 pub use api::*;
 pub use error::impadm_status;
 pub use error::impadm_status::*;
+pub use task_api::*;
 
 /// The command along the controlled direction at one sample: position `x_0` (m), velocity
 /// (m/s), acceleration (m/s²). For the arm it is along the wall's normal from the contact point.
@@ -221,3 +224,127 @@ pub struct impadm_guard_activity {
     /// Faults that cleared (by `recover_after` or `impadm_controller_clear_fault`).
     pub recoveries: u64,
 }
+
+// ---------------------------------------------------------------------------------------------
+// The task-space controller (any arm of 1 to 7 joints; docs/C_API.md, "Any arm").
+
+/// The largest number of joints of a task-space controller: the arrays of
+/// `impadm_robot_state`, `impadm_task_params` and `impadm_task_command` have room for this many;
+/// only the first `joints` entries (`6·joints` of the Jacobian, `joints²` of the mass matrix)
+/// are read or written.
+pub const IMPADM_MAX_JOINTS: usize = 7;
+
+/// The parameters of a task-space controller (`impadm_task_controller_new_from_scenario`): the
+/// task frame, the desired impedance of each task axis, the drive's joint servo, the posture
+/// task and the inverse kinematics (docs/MODEL.md §18). Fill it with
+/// `impadm_task_params_default` and change what differs. Entries past `joints` are ignored.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct impadm_task_params {
+    /// The number of joints `N`, 1 to `IMPADM_MAX_JOINTS`.
+    pub joints: i32,
+    /// The task axes `W` (base frame), 3×3 row-major with the axes as **columns**: axis `k` is
+    /// `(frame[k], frame[3 + k], frame[6 + k])`. Orthonormal, determinant +1 (to 1e-6). The first
+    /// axis is the interaction direction (a surface's normal pointing into it); the features,
+    /// the cost and the 1-D reference are along it. Default: the identity.
+    pub frame: [f64; 9],
+    /// The contact point `p_c` (m, base frame): the task's origin. Default 0.
+    pub contact: [f64; 3],
+    /// The contact orientation `R_c`, 3×3 row-major (`R_c(i, j) = contact_rotation[3 i + j]`),
+    /// the orientation the angular task coordinates are measured from. Default: the identity.
+    pub contact_rotation: [f64; 9],
+    /// Per task axis (0–2 linear along the frame's axes, 3–5 angular about them): nonzero for a
+    /// **free** axis (no desired impedance: left to the posture task and the environment; its
+    /// `axis_inertia`, `axis_damping`, `axis_stiffness` are ignored). Axis 0 must not be free.
+    /// Default: the first `min(joints, 6)` axes controlled, the others free.
+    pub axis_free: [i32; 6],
+    /// `M_d` per controlled axis (kg for linear axes, kg m² for angular ones). Default: 1 (linear),
+    /// 0.05 (angular).
+    pub axis_inertia: [f64; 6],
+    /// `D_d` per controlled axis (N s/m; N m s/rad). Default: a damping ratio of 0.7 (linear,
+    /// `2·0.7·sqrt(100·1)` = 14) and 0.9 (angular, `2·0.9·sqrt(50·0.05)` ≈ 2.85).
+    pub axis_damping: [f64; 6],
+    /// `K_d` per controlled axis (N/m; N m/rad). Default: 100 (linear, the thesis's), 50
+    /// (angular).
+    pub axis_stiffness: [f64; 6],
+    /// `K_p` of the drive's joint servo per joint (N m/rad). Default 1e6 (the planar arm's stiff
+    /// inner loop): set your drive's, the transfer inverts this servo.
+    pub kp: [f64; IMPADM_MAX_JOINTS],
+    /// `K_v` of the drive's joint servo per joint (N m s/rad). Default 500 (the planar arm's).
+    pub kv: [f64; IMPADM_MAX_JOINTS],
+    /// `q_rest` of the null-space posture task per joint (rad). Default 0: set it.
+    pub posture_rest: [f64; IMPADM_MAX_JOINTS],
+    /// `K_n` of the posture task (1/s², > 0). Default 25.
+    pub posture_stiffness: f64,
+    /// `D_n` of the posture task (1/s, >= 0). Default 10.
+    pub posture_damping: f64,
+    /// `λ` of the admittance phase's damped-least-squares inverse kinematics (m, rad; >= 0; 0 is
+    /// exact, and a singular Jacobian then an error). Default 0.01.
+    pub ik_damping: f64,
+    /// The largest joint rate the admittance set-point may ask for (rad/s, > 0); `INFINITY`
+    /// for none. Default `INFINITY`.
+    pub joint_rate_limit: f64,
+    /// `μ` added to the task-space inverse inertia before the impedance law inverts it (1/kg,
+    /// >= 0; 0 is exact computed torque). Default 0.
+    pub inertia_damping: f64,
+    /// The two base-frame unit vectors `a = feature_axes[0..3]`, `b = feature_axes[3..6]` the
+    /// duty policy's features are taken along (`a·(p − p_c), a·ṗ, a·F̃, b·(p − p_c), b·ṗ, b·F̃`,
+    /// the planar arm's `x, ẋ, F_x, y, ẏ, F_y`). Default: `x` and `y`.
+    pub feature_axes: [f64; 6],
+}
+
+/// What the robot provides at a sample (docs/MODEL.md §18.0), in the base frame, for a
+/// controller of `joints` = `N` joints: the dynamics are `M q̈ + c + g = τ + Jᵀ w`. Fixed-size
+/// arrays; only the first `N` entries of the joint vectors, `6·N` of `jacobian` and `N·N` of
+/// `mass_matrix` are read (the rest may hold anything).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct impadm_robot_state {
+    /// `q` (rad), `q[0..N]`.
+    pub q: [f64; IMPADM_MAX_JOINTS],
+    /// `q̇` (rad/s), `dq[0..N]`.
+    pub dq: [f64; IMPADM_MAX_JOINTS],
+    /// The tool point `p` (m).
+    pub position: [f64; 3],
+    /// The tool's orientation `R`, 3×3 row-major: `R(i, j) = rotation[3 i + j]` (its columns are
+    /// the tool axes in the base frame).
+    pub rotation: [f64; 9],
+    /// The tool point's Jacobian `J`, 6×N **row-major, packed** (row stride `N`):
+    /// `J(r, c) = jacobian[r · N + c]`, rows 0–2 the linear velocity, rows 3–5 the angular
+    /// velocity (`(ṗ, ω) = J q̇`). For `N = 7` it is `double J[6][7]`. (libfranka's
+    /// `zeroJacobian` is column-major: transpose it.)
+    pub jacobian: [f64; 42],
+    /// The bias acceleration `J̇ q̇` (linear then angular); zeros if the robot gives none.
+    pub jdot_qdot: [f64; 6],
+    /// The joint-space mass matrix `M(q)`, N×N row-major, packed: `M(i, j) =
+    /// mass_matrix[i · N + j]` (symmetric positive definite).
+    pub mass_matrix: [f64; 49],
+    /// The Coriolis and centrifugal torque `c = C(q, q̇) q̇` (N m), `coriolis[0..N]`.
+    pub coriolis: [f64; IMPADM_MAX_JOINTS],
+    /// The gravity torque `g(q)` (N m), `gravity[0..N]`.
+    pub gravity: [f64; IMPADM_MAX_JOINTS],
+}
+
+/// A task-space controller's command in joint space. Only the fields of `kind` are meaningful;
+/// the others are 0, and so are the entries past `joints` (but `weight`, the admittance share:
+/// 0 for an effort, 1 for a set-point). In every case the drive's torque is
+/// `(1 − weight) · effort + weight · servo(q, q_dot)`, `impadm_task_servo_torque`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct impadm_task_command {
+    /// Effort, set-point or blend.
+    pub kind: impadm_command_kind,
+    /// The admittance share: 0 (effort), 1 (set-point), `n ∈ (0, 1)` (blend).
+    pub weight: f64,
+    /// Joint torques (N m), for `IMPADM_COMMAND_EFFORT` and `IMPADM_COMMAND_BLEND`.
+    pub effort: [f64; IMPADM_MAX_JOINTS],
+    /// The set-point `q_d(t_k)` (rad), for `IMPADM_COMMAND_SETPOINT` and `IMPADM_COMMAND_BLEND`.
+    pub q: [f64; IMPADM_MAX_JOINTS],
+    /// Its rate `q̇_d` (rad/s): the servo tracks `q + q_dot · (t − t_k)` over the sample.
+    pub q_dot: [f64; IMPADM_MAX_JOINTS],
+}
+
+/// An opaque task-space controller (any arm of 1 to 7 joints). Create it with
+/// `impadm_task_controller_new_from_scenario`, free it with `impadm_task_controller_free`. One
+/// thread at a time.
+pub struct impadm_task_controller(task::TaskHandle);
