@@ -101,6 +101,66 @@ fn main() {
         println!("{label:<40} {}", percentiles(ns));
     }
 
+    // The task-space controller, 7 joints, on the synthetic robot state of examples/c/task.c
+    // (the state is built outside the timed call).
+    for (label, controller, guards) in [
+        (
+            "task 7 joints hybrid n=0.6",
+            "kind = \"hybrid\"\nduty = 0.6".to_string(),
+            false,
+        ),
+        (
+            "task 7 joints impedance",
+            "kind = \"impedance\"".to_string(),
+            false,
+        ),
+        (
+            "task 7 joints admittance",
+            "kind = \"admittance\"".to_string(),
+            false,
+        ),
+        (
+            "task 7 joints hybrid n=0.6 + all guards",
+            "kind = \"hybrid\"\nduty = 0.6".to_string(),
+            true,
+        ),
+    ] {
+        let mut text = scenario("arm", &controller, calls as f64 * 1e-3);
+        if guards {
+            text.push_str(common::ALL_GUARDS);
+        }
+        let h = common::task::task(&text, &common::task::example_params());
+        let mut ns: Vec<u32> = Vec::with_capacity(calls);
+        for k in 0..calls {
+            let (s, w) = common::task::synthetic_state(k % 20_000);
+            let state = common::task::state_of(&s);
+            let w: [f64; 6] = w.into();
+            let mut c = common::task::blank_command();
+            let a = Instant::now();
+            // SAFETY: a live handle, valid pointers.
+            let st = unsafe {
+                impadm_ffi::impadm_task_update(
+                    h,
+                    k as f64 * 1e-3,
+                    &state,
+                    w.as_ptr(),
+                    std::ptr::null(),
+                    &mut c,
+                )
+            };
+            let b = Instant::now();
+            assert_eq!(st, impadm_ffi::IMPADM_OK);
+            ns.push((b - a).as_nanos() as u32);
+        }
+        // SAFETY: the live handle made above, freed once.
+        unsafe { impadm_ffi::impadm_task_controller_free(h) };
+        println!("{label:<40} {}", percentiles(ns));
+    }
+    println!(
+        "impadm_task_controller (7 joints, the whole handle, one allocation): {}",
+        std::mem::size_of::<impadm_ffi::impadm_task_controller>()
+    );
+
     use impadm::arm::{ArmIo, ArmLaws, ArmPlant};
     use impadm::control::AnyController;
     use impadm::mass::{MassIo, MassLaws, MassPlant};

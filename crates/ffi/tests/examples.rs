@@ -304,3 +304,108 @@ fn the_c_safety_example_reports_its_faults_and_recoveries_and_settles_retargeted
     assert!((x - settled).abs() < 2.5e-3, "{out}");
     assert!((x - SETTLED).abs() > 10e-3, "{out}");
 }
+
+/// The scenario text of `examples/c/task.c`.
+const TASK_SCENARIO: &str = "plant = \"arm\"\n[environment]\nstiffness = 1300\n[controller]\nkind = \"hybrid\"\nduty = 0.6\n\
+    [command]\nkind = \"step\"\namplitude = 0.002\n";
+
+#[test]
+fn the_c_task_example_prints_the_rust_controllers_torques() {
+    use impadm::ndof::{NdofIo, NdofLaws, TaskReference};
+    let dir = crate_dir();
+    let lib = common::library_dir();
+    let exe = tempfile::tempdir().unwrap();
+    let bin = exe.path().join("task");
+    run(Process::new("cc")
+        .args([
+            "-std=c11",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+        ])
+        .arg(format!("-I{}", dir.join("include").display()))
+        .arg(dir.join("examples/c/task.c"))
+        .arg(lib.join("libimpadm_ffi.a"))
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(&bin));
+    let out = run(&mut Process::new(&bin));
+    let source = std::fs::read_to_string(dir.join("examples/c/task.c")).unwrap();
+    assert!(
+        source.contains("kind = \\\"hybrid\\\"\\n\"\n    \"duty = 0.6\\n\"")
+            && source.contains("\"amplitude = 0.002\\n\""),
+        "TASK_SCENARIO is task.c's scenario"
+    );
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(
+        lines[0],
+        "joints = 9: IMPADM_ERROR_INVALID_PARAMETER (impadm_task_params.joints = 9: must be 1 to \
+         7 (IMPADM_MAX_JOINTS))",
+        "{out}"
+    );
+    let printed: Vec<Vec<f64>> = lines[1..]
+        .iter()
+        .map(|l| {
+            let f: Vec<f64> = l
+                .strip_prefix("sample ")
+                .unwrap_or_else(|| panic!("{l}"))
+                .split_whitespace()
+                .map(|w| w.parse().unwrap())
+                .collect();
+            assert_eq!(f.len(), 11, "{l}");
+            f
+        })
+        .collect();
+    assert_eq!(printed.len(), 10, "{out}");
+
+    // The same controller in Rust: the core's AnyController over NdofLaws<7>, the same state.
+    let params = common::task::example_params();
+    let loaded = impadm_scenario::load_str(TASK_SCENARIO, &[]).unwrap();
+    let run0 = &loaded.runs[0];
+    let impadm_scenario::Setup::Arm(s) = &run0.setup else {
+        panic!("an arm scenario")
+    };
+    let cfg = common::task::config_of::<7>(&params, s.sim.timing.sample_period);
+    let laws = NdofLaws::new(cfg).unwrap();
+    let mut rust: AnyController<NdofLaws<7>, NdofIo<7>> = AnyController::new(
+        laws,
+        &run0.controller,
+        &s.sim.timing,
+        impadm::arm::POLICY_INPUTS,
+    )
+    .unwrap();
+    let mut kinds = [0; 3];
+    for k in 0..100 {
+        let (state, wrench) = common::task::synthetic_state(k);
+        let t = k as f64 * 1e-3;
+        let c = s.command.eval(t);
+        let input = Input {
+            t,
+            kin: state,
+            force: wrench,
+            reference: TaskReference::along_normal(&cfg.frame, c.pos, c.vel, c.acc),
+        };
+        let bias = state.coriolis + state.gravity;
+        let (kind, tau) = match rust.update(&input).unwrap() {
+            Command::Effort(e) => (0, e),
+            Command::Setpoint(sp) => (1, cfg.servo.torque(&sp, &state.q, &state.q_dot, &bias, 0.0)),
+            Command::Blend { .. } => panic!("the hybrid does not blend"),
+        };
+        if k % 10 == 0 {
+            let p = &printed[k / 10];
+            assert_eq!(p[0] as usize, k);
+            assert_eq!(p[2] as i32, kind, "sample {k}");
+            kinds[kind as usize] += 1;
+            for j in 0..7 {
+                let (a, b) = (p[4 + j], tau[j]);
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.abs().max(1.0),
+                    "sample {k} joint {j}: C {a} vs Rust {b}"
+                );
+            }
+        }
+    }
+    // Both laws were printed (n = 0.6: samples 0..7 of 20 impedance, 8..19 admittance).
+    assert!(kinds[0] > 0 && kinds[1] > 0, "{kinds:?}");
+}

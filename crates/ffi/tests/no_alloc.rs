@@ -269,3 +269,94 @@ fn an_error_path_allocates_and_the_next_success_does_not() {
     // SAFETY: the live handle, freed once.
     unsafe { impadm_controller_free(h) };
 }
+
+/// The task-space controller (7 joints) through `impadm_task_update`, for every controller and
+/// policy of an arm scenario, unguarded and with every guard on (a NaN wrench at sample 5000, a
+/// stale one at 12 000, both recovered): no allocation in 20 000 updates, the servo, the
+/// queries and a reset.
+#[test]
+fn task_updates_through_the_c_abi_do_not_allocate() {
+    use common::task::{blank_command, example_params, state_of, synthetic_state, task};
+    let params = example_params();
+    for guards in [false, true] {
+        for (label, controller) in controllers("arm") {
+            let mut text = scenario("arm", &controller, SAMPLES as f64 * 1e-3);
+            if guards {
+                text.push_str(common::ALL_GUARDS);
+            }
+            let h = task(&text, &params);
+            let mut sum = 0.0;
+            let mut switches = 0;
+            let mut a = impadm_ffi::impadm_guard_activity::default();
+            let info = allocation_counter::measure(|| {
+                let mut last = impadm_ffi::impadm_phase::IMPADM_PHASE_IMPEDANCE;
+                for k in 0..SAMPLES {
+                    let t = k as f64 * 1e-3;
+                    let (s, w) = synthetic_state(k);
+                    let state = state_of(&s);
+                    let mut w: [f64; 6] = w.into();
+                    let mut force_time = t;
+                    if guards && k == 5000 {
+                        w[0] = f64::NAN;
+                    }
+                    if guards && k == 12_000 {
+                        force_time = t - 0.02;
+                    }
+                    let mut c = blank_command();
+                    let (mut duty, mut phase) = (0.0, last);
+                    let mut tau = [0.0; 7];
+                    let bias: [f64; 7] = (s.coriolis + s.gravity).into();
+                    // SAFETY: a live handle, valid pointers.
+                    unsafe {
+                        let st = impadm_ffi::impadm_task_update_stamped(
+                            h,
+                            t,
+                            &state,
+                            w.as_ptr(),
+                            force_time,
+                            std::ptr::null(),
+                            &mut c,
+                        );
+                        assert_eq!(st, impadm_ffi::IMPADM_OK, "{label} {k}");
+                        let st = impadm_ffi::impadm_task_servo_torque(
+                            h,
+                            &c,
+                            0.0,
+                            state.q.as_ptr(),
+                            state.dq.as_ptr(),
+                            bias.as_ptr(),
+                            tau.as_mut_ptr(),
+                        );
+                        assert_eq!(st, impadm_ffi::IMPADM_OK, "{label} {k}");
+                        impadm_ffi::impadm_task_controller_duty(h, &mut duty);
+                        impadm_ffi::impadm_task_controller_phase(h, &mut phase);
+                    }
+                    switches += usize::from(phase != last);
+                    last = phase;
+                    sum += tau.iter().sum::<f64>() + duty;
+                }
+                // SAFETY: the live handle.
+                unsafe {
+                    impadm_ffi::impadm_task_controller_guard_activity(h, &mut a);
+                    assert_eq!(
+                        impadm_ffi::impadm_task_controller_reset(h),
+                        impadm_ffi::IMPADM_OK
+                    );
+                }
+            });
+            // SAFETY: the live handle, freed once.
+            unsafe { impadm_ffi::impadm_task_controller_free(h) };
+            assert_eq!(info.count_total, 0, "{label}: {info:?}");
+            assert!(sum.is_finite(), "{label}");
+            if label.ends_with("hybrid n=0.6") {
+                assert!(switches >= SAMPLES / 20, "{label}: {switches} switches");
+            }
+            if guards {
+                assert_eq!((a.faults, a.recoveries), (2, 2), "{label}: {a:?}");
+            }
+            eprintln!(
+                "{label} (task, 7 joints, guards {guards}): no allocation in {SAMPLES} updates"
+            );
+        }
+    }
+}

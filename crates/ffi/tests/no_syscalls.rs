@@ -99,6 +99,7 @@ fn the_update_path_holds_no_lock_or_thread_local() {
         "crates/core/src/mass",
         "crates/core/src/arm",
         "crates/core/src/safety",
+        "crates/core/src/ndof",
         "crates/ffi/src",
     ];
     let files = [
@@ -147,4 +148,76 @@ fn the_update_path_holds_no_lock_or_thread_local() {
         ["crates/ffi/src/error.rs: thread_local!"],
         "{found:#?}"
     );
+}
+
+/// The same for the task-space controller: `tests/c/task_no_syscalls.c` creates a 7-joint task
+/// handle for every arm controller and policy (each also with every guard on, through a fault
+/// and its clearing), enters seccomp's strict mode and runs 20 000 updates with the drive's
+/// servo torque and the queries on each, then resets it.
+#[test]
+fn task_updates_make_no_system_call_under_seccomp_strict_mode() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let lib = common::library_dir();
+    let tmp = tempfile::tempdir().unwrap();
+    let build = |bin: &std::path::Path, defines: &[&str]| {
+        let out = Command::new("cc")
+            .args(["-std=c11", "-O2", "-Wall", "-Wextra", "-Werror"])
+            .args(defines)
+            .arg(format!("-I{}", dir.join("include").display()))
+            .arg(dir.join("tests/c/task_no_syscalls.c"))
+            .arg(lib.join("libimpadm_ffi.a"))
+            .args(["-lpthread", "-ldl", "-lm", "-o"])
+            .arg(bin)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let bin = tmp.path().join("task_no_syscalls");
+    build(&bin, &[]);
+    let probe = tmp.path().join("probe");
+    build(&probe, &["-DPROBE_SYSCALL"]);
+    let mut files = Vec::new();
+    for (i, (_, controller)) in common::controllers("arm").into_iter().enumerate() {
+        for guards in [false, true] {
+            let f = tmp.path().join(format!("arm{i}_{guards}.toml"));
+            let mut text = common::scenario("arm", &controller, 20.0);
+            if guards {
+                text.push_str(common::ALL_GUARDS);
+            }
+            std::fs::write(&f, text).unwrap();
+            files.push(f);
+        }
+    }
+    let out = Command::new(&bin)
+        .arg("20000")
+        .args(&files)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(3) {
+        eprintln!("not checked: seccomp's strict mode is not available on this machine");
+        return;
+    }
+    let probed = Command::new(&probe)
+        .arg("10")
+        .args(&files[..1])
+        .output()
+        .unwrap();
+    assert_eq!(
+        probed.status.signal(),
+        Some(9),
+        "the probe's getpid was not killed: {probed:?}"
+    );
+    assert_ne!(
+        out.status.signal(),
+        Some(9),
+        "killed by SIGKILL under seccomp strict mode: a task update made a system call\n{stdout}{stderr}"
+    );
+    assert!(out.status.success(), "{}: {stdout}{stderr}", out.status);
+    assert_eq!(stdout, "ok\n");
 }

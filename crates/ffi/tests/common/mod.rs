@@ -12,6 +12,8 @@ use impadm_ffi::*;
 use nalgebra::Vector2;
 use std::ffi::CString;
 
+pub mod task;
+
 /// The repository's root (maps and weights live there).
 pub fn root() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
