@@ -166,7 +166,7 @@ def main() -> int:
         "σ = 1 N); the drive's joint servo has k_p = 1e6 N m/rad. The command is a 0.2 m step",
         "along the surface normal; J = ½∫(x − x_r)² dt along it. The policies: the 2-link arm's",
         "network (`weights/arm`) unchanged; the same network fine-tuned on this arm's MuJoCo runs",
-        "(`weights/panda`: CMA-ES through `impadm.TrainSession`, 4 stiffnesses, noise seed 1); the",
+        "(`mujoco/weights/panda`: CMA-ES through `impadm.TrainSession`, 4 stiffnesses, noise seed 1); the",
         "estimated map reading this arm's own optimal-n map (noise seed 1); all evaluated on seeds",
         f"{', '.join(map(str, seeds))}.",
         "",

@@ -7,7 +7,7 @@ Each function returns plain data (rows, claims) for `run_panda.py`:
 * `optimal_map` — the best fixed n at each of nine stiffnesses 10 … 3200 N/m (thesis §4.3),
   noise seed 1, and the 2-link arm's map beside it;
 * `adaptive` — the 2-link network transferred unchanged (`weights/arm`), the same network
-  fine-tuned on the 7-DOF arm's MuJoCo runs (`weights/panda`, `panda_train.py`), the estimated-map
+  fine-tuned on the 7-DOF arm's MuJoCo runs (`mujoco/weights/panda`, `panda_train.py`), the estimated-map
   policy with the 7-DOF arm's own map (from `optimal_map`, seed 1), the best fixed n of that
   map, impedance and admittance, on noise seeds 1001 … no run of the map or of any training
   used, at stiffnesses off the network's training grid (10, 210, …, 3210 N/m on the 2-link
@@ -53,8 +53,8 @@ def network_controller() -> dict:
 
 
 def tuned_controller() -> dict:
-    """The network fine-tuned on the 7-DOF arm's MuJoCo runs (`panda_train.py`, weights/panda)."""
-    return {"kind": "hybrid", "policy": "neural", "weights": str(ROOT / "weights" / "panda" / "weights.json")}
+    """The network fine-tuned on the 7-DOF arm's MuJoCo runs (`panda_train.py`, mujoco/weights/panda)."""
+    return {"kind": "hybrid", "policy": "neural", "weights": str(ROOT / "mujoco" / "weights" / "panda" / "weights.json")}
 
 
 def estimated_controller(map_path: str) -> dict:
