@@ -106,6 +106,10 @@ pub struct TrainingSetDoc {
     /// Simulated time per run (s). Default 1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub duration: Option<f64>,
+    /// A second step in every run, `{ at = s, to = m }`: the command moves from the run's step
+    /// to `to` at `at` (thesis fig 5.4's double step). Default none (one step per run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second_step: Option<SecondStepDoc>,
     /// Seed of the runs' force noise (run `j` uses stream `j`). Default 1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_seed: Option<u64>,
@@ -130,6 +134,16 @@ pub struct TrainingSetDoc {
     /// Normal displacement beyond which a run diverged (m). Default 10.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub divergence_bound: Option<f64>,
+}
+
+/// `[training_set] second_step`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SecondStepDoc {
+    /// When (s).
+    pub at: f64,
+    /// To which level (m).
+    pub to: f64,
 }
 
 /// Stiffnesses as a list or a range.
@@ -509,6 +523,9 @@ fn training_set(doc: &TrainDoc) -> Result<TrainingSet, ScenarioError> {
         plant,
         stiffness,
         steps: t.steps.clone().unwrap_or_else(|| vec![0.5, -0.5]),
+        second_step: t
+            .second_step
+            .map(|s| impadm::train::SecondStep { at: s.at, to: s.to }),
         noise_seed: t.noise_seed.unwrap_or(TrainingSet::NOISE_SEED),
         draws: t.draws.unwrap_or(1),
         cost_scale: Vec::new(),
@@ -520,6 +537,7 @@ fn training_set(doc: &TrainDoc) -> Result<TrainingSet, ScenarioError> {
             "sensor.noise" => "training_set.noise".to_string(),
             f if f.contains("stiffness")
                 || f.starts_with("steps")
+                || f.starts_with("second_step")
                 || f == "penalty"
                 || f == "draws" =>
             {
@@ -756,6 +774,9 @@ fn resolved_doc(doc: &TrainDoc, set: &TrainingSet, plan: &Plan, seed: u64) -> Tr
             stiffness: Some(StiffnessListDoc::List(set.stiffness.clone())),
             steps: Some(set.steps.clone()),
             duration: Some(sim.samples as f64 * sim.timing.sample_period),
+            second_step: set
+                .second_step
+                .map(|s| SecondStepDoc { at: s.at, to: s.to }),
             noise_seed: Some(set.noise_seed),
             draws: (set.draws > 1).then_some(set.draws),
             normalise: doc.training_set.normalise.filter(|n| *n),

@@ -26,5 +26,5 @@ pub use fitness::{
 };
 pub use heldout::{HeldOut, HeldOutResult, Spread, StiffnessResult, Wins};
 pub use kernel::BatchFitness;
-pub use set::{PlantTemplate, RunSpec, TrainingSet};
+pub use set::{PlantTemplate, RunSpec, SecondStep, TrainingSet};
 pub use simd::SimdPath;

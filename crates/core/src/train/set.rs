@@ -76,6 +76,16 @@ pub struct RunSpec {
     pub step: f64,
 }
 
+/// A second step in every run's command (thesis fig 5.4's double step): at `at` the command
+/// moves from the run's step height to `to`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SecondStep {
+    /// When the command takes its second step (s), inside the run.
+    pub at: f64,
+    /// The level it steps to (m).
+    pub to: f64,
+}
+
 /// The stiffnesses × steps over which the fitness is summed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainingSet {
@@ -85,6 +95,10 @@ pub struct TrainingSet {
     pub stiffness: Vec<f64>,
     /// Step heights (m) from the contact point at `t = 0`: one reward per step (eq 5.6–5.7).
     pub steps: Vec<f64>,
+    /// A second step in every run (`None`, the thesis's choice: one step per run). With
+    /// `Some`, run `(i, d)` commands `steps[d]` from `t = 0` and `to` from `at` on, one
+    /// trajectory (the double step the thesis tried first, §5.2.1).
+    pub second_step: Option<SecondStep>,
     /// Seed of every run's noise generator.
     pub noise_seed: u64,
     /// Independent noise draws of every (stiffness, step) pair (`>= 1`; the thesis: 1). Each
@@ -119,6 +133,7 @@ impl TrainingSet {
             plant,
             stiffness: Self::thesis_stiffnesses(),
             steps: vec![0.5, -0.5],
+            second_step: None,
             noise_seed: Self::NOISE_SEED,
             draws: 1,
             cost_scale: Vec::new(),
@@ -175,6 +190,17 @@ impl TrainingSet {
         (0..self.runs()).map(|i| self.run(i))
     }
 
+    /// The command of run `r`: its step from `t = 0`, then the [`SecondStep`] if there is one.
+    pub fn command(&self, r: &RunSpec) -> CommandProfile {
+        match self.second_step {
+            None => CommandProfile::step(r.step),
+            Some(s) => CommandProfile::Steps {
+                times: vec![0.0, s.at],
+                values: vec![r.step, s.to],
+            },
+        }
+    }
+
     /// The simulation settings of run `r`: the template's with this run's seed and stream.
     pub fn sim_config(&self, r: &RunSpec) -> SimConfig {
         let mut sim = *self.plant.sim();
@@ -190,7 +216,7 @@ impl TrainingSet {
         };
         let mut s = t.clone();
         s.stiffness = Stiffness::Constant(r.stiffness);
-        s.command = CommandProfile::step(r.step);
+        s.command = self.command(r);
         s.sim = self.sim_config(r);
         Some(s)
     }
@@ -202,7 +228,7 @@ impl TrainingSet {
         };
         let mut s = t.clone();
         s.stiffness = Stiffness::Constant(r.stiffness);
-        s.command = CommandProfile::step(r.step);
+        s.command = self.command(r);
         s.sim = self.sim_config(r);
         Some(s)
     }
@@ -279,6 +305,18 @@ impl TrainingSet {
             finite(&format!("steps[{i}]"), *a)?;
         }
         positive("penalty", self.penalty)?;
+        if let Some(s) = self.second_step {
+            let sim = self.plant.sim();
+            let end = sim.samples as f64 * sim.timing.sample_period;
+            finite("second_step.to", s.to)?;
+            if !(s.at > 0.0 && s.at < end) {
+                return Err(ParamError::new(
+                    "second_step.at",
+                    s.at,
+                    format!("must lie inside the run, in (0, {end}) s"),
+                ));
+            }
+        }
         for r in self.run_specs() {
             match &self.plant {
                 PlantTemplate::Mass(_) => self.mass_setup(&r).map(|s| s.validate()),
@@ -309,6 +347,23 @@ mod tests {
         assert!(set.arm_setup(&r).is_none());
         set.validate().unwrap();
         assert_eq!(TrainingSet::thesis_arm().plant.parameter_count(), 31);
+    }
+
+    #[test]
+    fn a_second_step_makes_each_run_one_double_step_trajectory() {
+        let mut set = TrainingSet::thesis_mass();
+        set.steps = vec![0.5];
+        set.second_step = Some(SecondStep { at: 1.0, to: 0.0 });
+        // A 1 s run cannot hold a step at 1 s; a 2 s run can.
+        assert_eq!(set.validate().unwrap_err().field, "second_step.at");
+        if let PlantTemplate::Mass(m) = &mut set.plant {
+            m.sim.samples = m.sim.timing.samples_in(2.0).unwrap();
+        }
+        set.validate().unwrap();
+        assert_eq!(set.runs(), 17);
+        let c = set.mass_setup(&set.run(3)).unwrap().command;
+        assert_eq!((c.eval(0.0).pos, c.eval(0.999).pos), (0.5, 0.5));
+        assert_eq!((c.eval(1.0).pos, c.eval(1.999).pos), (0.0, 0.0));
     }
 
     #[test]
