@@ -42,8 +42,16 @@ fn folders() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(root())
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.join("weights.json").is_file())
+        .filter(|p| p.is_dir())
         .collect();
+    // A study's folders one level down (weights/command_study/<variant>_seed<n>/).
+    let nested: Vec<PathBuf> = v
+        .iter()
+        .filter(|p| !p.join("weights.json").is_file())
+        .flat_map(|p| std::fs::read_dir(p).unwrap().map(|e| e.unwrap().path()))
+        .collect();
+    v.extend(nested);
+    v.retain(|p| p.join("weights.json").is_file());
     v.sort();
     v
 }
