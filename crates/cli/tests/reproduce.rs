@@ -18,6 +18,7 @@ fn quick_report_is_complete_and_self_contained() {
         "full_duty",
         "averaged",
         "trained",
+        "training_studies",
         "estimation",
         "varying",
         "robustness",

@@ -48,10 +48,20 @@ const HOLD: &[&str] = &[
     "Contact, arm: at a stiff impact (10000 N/m) impedance control is gentler",
     "Contact, arm: in soft contact (10 N/m) admittance control is more accurate",
     "Contact, arm, estimated map: keeps admittance's accuracy in soft contact",
+    // Section 3c (training studies).
+    "Training on the forward step only gives poor performance",
+    "Two separate steps are the most suitable training command",
+    "The final network improves on the thesis's intermediate weights",
+    "Arm: narrowing the bounds around the first solution improves it",
 ];
 
 /// Claims the report states and that do not hold here: the findings of docs/CLAIMS.md.
 const FINDINGS: &[&str] = &[
+    // Section 3c: the double step's networks are not split into the thesis's classes, and the
+    // 1-DOF second stage changes almost nothing on fresh seeds.
+    "With the double step, the GA finds different classes",
+    "The second stage, within bounds narrowed around the first stage's solution",
+    "The second stage improves on the first over the stiffness set",
     "1-DOF: the network's n settles near the best fixed n at each",
     "arm: the adaptive hybrid beats both pure controllers in at least 80 %",
     "arm: the adaptive hybrid is comparable to the best fixed n at each",
@@ -124,7 +134,7 @@ fn claims_of_the_full_run_hold_and_findings_are_stated() {
             "reproduce",
             "-q",
             "--only",
-            "fixed,reference,full_duty,averaged,trained,heldout,estimation,varying,robustness,specialised,profiles,contact",
+            "fixed,reference,full_duty,averaged,trained,heldout,training_studies,estimation,varying,robustness,specialised,profiles,contact",
             "--out",
         ])
         .arg(&out)

@@ -30,6 +30,11 @@ pub fn all() -> Vec<Experiment> {
         ("trained", "trained policy", super::trained::section),
         ("heldout", "out of sample", super::heldout::section),
         (
+            "training_studies",
+            "training studies",
+            super::training_studies::section,
+        ),
+        (
             "estimation",
             "online stiffness estimation",
             super::estimation::section,

@@ -17,6 +17,7 @@ mod safety;
 mod specialised;
 mod stability_maps;
 mod trained;
+mod training_studies;
 mod varying;
 
 use crate::output::Staging;
@@ -46,7 +47,7 @@ pub struct Args {
     /// of the scenarios that use them are kept in `DIR/retrained/`.
     #[arg(long)]
     pub retrain: bool,
-    /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, averaged, trained, heldout, estimation, varying,
+    /// Run only these sections (comma-separated ids: fixed, reference, optimal, full_duty, averaged, trained, heldout, training_studies, estimation, varying,
     /// robustness, specialised, profiles, stability, contact, safety).
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub only: Vec<String>,
