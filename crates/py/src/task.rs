@@ -316,10 +316,10 @@ fn from_py<const N: usize>(
 /// a network, the estimated map), `timing.sample_period`, `controller.period` and `[command]`
 /// (applied along the frame's first axis from the contact point). The task:
 ///
-/// * `frame` (3×3): the task axes as columns, the first the interaction direction (a surface
-///   normal pointing out of the surface, so that a positive command presses into it... see
-///   MODEL §18.1 for the sign); `contact` (3): p_c; `contact_rotation` (3×3, default the
-///   identity): R_c, the orientation the angular coordinates are measured from.
+/// * `frame` (3×3): the task axes as columns (a rotation), the first the interaction direction:
+///   for a surface, its normal pointing INTO it, so that a positive command presses (MODEL
+///   §18.1); `contact` (3): p_c; `contact_rotation` (3×3, default the identity): R_c, the
+///   orientation the angular coordinates are measured from.
 /// * `axes`: 6 entries (linear along the frame's axes, then angular about them), each None
 ///   (free), (M_d, D_d, K_d) or a dict {inertia, stiffness, damping | damping_ratio}; default:
 ///   the scenario's normal and tangential target on the first two, the rest free.

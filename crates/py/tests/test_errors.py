@@ -97,13 +97,15 @@ def test_an_unreachable_setpoint_raises_control_error(root):
 
 
 def test_ctrl_c_interrupts_a_long_simulation_and_the_gil_is_released():
-    long = {**BASE, "duration": 600.0}  # 6e6 plant steps: seconds of work
+    # 1.2e7 plant steps: about half a second of work on an idle core (600 s of simulated time
+    # finished before 50 ticks of the other thread on an idle CI machine).
+    long = {**BASE, "duration": 1200.0}
     ticks = []
     done = threading.Event()
 
     def other_thread():
         # Python code runs beside the simulation (the GIL is released) ...
-        while not done.is_set() and len(ticks) < 50:
+        while not done.is_set() and len(ticks) < 10:
             ticks.append(time.perf_counter())
             time.sleep(0.002)
         # ... and Ctrl-C reaches it.
@@ -117,7 +119,7 @@ def test_ctrl_c_interrupts_a_long_simulation_and_the_gil_is_released():
     elapsed = time.perf_counter() - start
     done.set()
     t.join()
-    assert len(ticks) == 50
+    assert len(ticks) == 10
     assert elapsed < 5.0, elapsed
 
 
