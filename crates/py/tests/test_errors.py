@@ -1,6 +1,7 @@
 """Errors name the key (or argument) and the value; long calls stop on Ctrl-C."""
 
 import _thread
+import signal
 import threading
 import time
 
@@ -97,8 +98,7 @@ def test_an_unreachable_setpoint_raises_control_error(root):
 
 
 def test_ctrl_c_interrupts_a_long_simulation_and_the_gil_is_released():
-    # 1.2e7 plant steps: about half a second of work on an idle core (600 s of simulated time
-    # finished before 50 ticks of the other thread on an idle CI machine).
+    # 1.2e7 plant steps: over a second of work, against the other thread's ~25 ms of ticks.
     long = {**BASE, "duration": 1200.0}
     ticks = []
     done = threading.Event()
@@ -112,10 +112,17 @@ def test_ctrl_c_interrupts_a_long_simulation_and_the_gil_is_released():
         _thread.interrupt_main()
 
     t = threading.Thread(target=other_thread)
+    # A process started in the background by a non-interactive shell inherits SIGINT ignored,
+    # and Python then leaves it so: interrupt_main() would do nothing. Ctrl-C's handler, as an
+    # interactive Python has it, for the test's duration.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     start = time.perf_counter()
     t.start()
-    with pytest.raises(KeyboardInterrupt):
-        impadm.simulate(long)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            impadm.simulate(long)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     elapsed = time.perf_counter() - start
     done.set()
     t.join()
