@@ -167,7 +167,7 @@ impl<const N: usize> NdofLaws<N> {
         s: &RobotState<N>,
     ) -> Result<JointSetpoint<N>, ControlError> {
         let jt = self.task_jacobian(s);
-        let (y, _) = self.task_state(s);
+        let y = self.cfg.frame.coordinates(&s.position, &s.rotation);
         let lambda2 = self.cfg.ik_damping * self.cfg.ik_damping;
         let gram = jt * jt.transpose() + self.free + Matrix6::from_diagonal(&(self.mask * lambda2));
         let error = ControlError {
@@ -236,7 +236,7 @@ impl<const N: usize> SwitchedLaws<NdofIo<N>> for NdofLaws<N> {
         let q_d_dot =
             s.q_dot + (effort_rate + servo.kv.component_mul(&qdd)).component_div(&servo.kp);
         let jt = self.task_jacobian(s);
-        let (y, _) = self.task_state(s);
+        let y = self.cfg.frame.coordinates(&s.position, &s.rotation);
         NdofAdmittance {
             y: y + jt * (q_d - s.q),
             y_dot: jt * q_d_dot,
